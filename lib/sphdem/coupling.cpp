@@ -61,26 +61,83 @@ void fluid_porosity(Solver& s) {
 }
 
 namespace {
-// Drag closures. Return the force for superficial slip us, and the drag coefficient K = |f|/|us|
-// (its u_s -> 0 limit when us = 0) for the relaxation time m/(eps K).
+// Drag closures. Return the force for superficial slip us = eps (u_f - v), and the drag
+// coefficient K = |f|/|us| (its u_s -> 0 limit when us = 0) for the relaxation time m/(eps K).
+inline double cd_schiller_naumann_times_u(double u, double d, double rho_f, double mu) {
+  // C_d |u| with C_d = 24/Re (1 + 0.15 Re^0.687) below Re = 1000, 0.44 above (finite as u -> 0)
+  const double Re = rho_f * d * u / mu;
+  return Re < 1000.0 ? 24.0 * mu / (rho_f * d) * (1.0 + 0.15 * std::pow(Re, 0.687)) : 0.44 * u;
+}
 inline Vec3 drag_force(DragModel dm, const Vec3& us, double eps, double d, double rho_f, double mu, double& K) {
   const double u = us.norm();
-  if (dm == DragModel::Stokes) {
-    K = 3.0 * kPi * mu * d;
-    return K * us;
+  switch (dm) {
+    case DragModel::Stokes:
+      K = 3.0 * kPi * mu * d;
+      break;
+    case DragModel::DiFelice: {
+      // Di Felice (1994): Cd = (0.63 + 4.8/sqrt(Re))^2, chi = 3.7 - 0.65 exp(-(1.5 - log10 Re)^2/2),
+      // f = 1/2 rho_f Cd (pi d^2/4) |us| us eps^-chi. Written so that Re -> 0 stays finite:
+      // Cd |us| = (0.63 sqrt|us| + 4.8 sqrt(mu/(rho_f d)))^2.
+      const double Re = rho_f * d * u / mu;
+      const double lg = std::log10(std::max(Re, 1e-300));
+      const double chi = 3.7 - 0.65 * std::exp(-0.5 * (1.5 - lg) * (1.5 - lg));
+      const double t = 0.63 * std::sqrt(u) + 4.8 * std::sqrt(mu / (rho_f * d));
+      K = 0.5 * rho_f * t * t * (kPi * d * d / 4.0) * std::pow(eps, -chi);
+      break;
+    }
+    case DragModel::SchillerNaumann:
+      // a single sphere: f = 1/2 rho_f C_d (pi d^2/4) |us| us
+      K = 0.5 * rho_f * cd_schiller_naumann_times_u(u, d, rho_f, mu) * (kPi * d * d / 4.0);
+      break;
+    case DragModel::ErgunWenYu: {
+      // Gidaspow (1994): the momentum exchange coefficient beta (force per unit volume per unit
+      // interstitial slip) from Ergun (1952) below eps = 0.8 and Wen & Yu (1966) above; the force on
+      // one grain is beta V/(1 - eps) (u_f - v) = beta V/((1 - eps) eps) us.
+      const double phi = 1.0 - eps, V = kPi * d * d * d / 6.0;
+      if (eps < 0.8) {
+        const double beta = 150.0 * phi * phi * mu / (eps * d * d) + 1.75 * phi * rho_f * (u / eps) / d;
+        K = beta * V / (phi * eps);
+      } else {
+        // beta/phi = 3/4 C_d eps rho_f |u_f - v| eps^-2.65 / d, Re = rho_f d |us| / mu
+        K = 0.75 * cd_schiller_naumann_times_u(u, d, rho_f, mu) / eps * rho_f * V * std::pow(eps, -2.65) / d;
+      }
+      break;
+    }
+    case DragModel::Beetstra: {
+      // Beetstra, van der Hoef & Kuipers (2007): f = 3 pi mu d us F(phi, Re), Re = rho_f d |us| / mu,
+      // F = 10 phi/eps^2 + eps^2 (1 + 1.5 sqrt(phi))
+      //     + 0.413 Re/(24 eps^2) (1/eps + 3 eps phi + 8.4 Re^-0.343) / (1 + 10^(3 phi) Re^(-(1 + 4 phi)/2))
+      const double phi = 1.0 - eps;
+      const double Re = std::max(rho_f * d * u / mu, 1e-30);
+      const double F = 10.0 * phi / (eps * eps) + eps * eps * (1.0 + 1.5 * std::sqrt(phi)) +
+                       0.413 * Re / (24.0 * eps * eps) * (1.0 / eps + 3.0 * eps * phi + 8.4 * std::pow(Re, -0.343)) /
+                           (1.0 + std::pow(10.0, 3.0 * phi) * std::pow(Re, -0.5 * (1.0 + 4.0 * phi)));
+      K = 3.0 * kPi * mu * d * F;
+      break;
+    }
   }
-  // Di Felice (1994): Cd = (0.63 + 4.8/sqrt(Re))^2, chi = 3.7 - 0.65 exp(-(1.5 - log10 Re)^2/2),
-  // f = 1/2 rho_f Cd (pi d^2/4) |us| us eps^-chi. Written so that Re -> 0 stays finite:
-  // Cd |us| = (0.63 sqrt|us| + 4.8 sqrt(mu/(rho_f d)))^2.
-  const double Re = rho_f * d * u / mu;
-  const double lg = std::log10(std::max(Re, 1e-300));
-  const double chi = 3.7 - 0.65 * std::exp(-0.5 * (1.5 - lg) * (1.5 - lg));
-  const double t = 0.63 * std::sqrt(u) + 4.8 * std::sqrt(mu / (rho_f * d));
-  K = 0.5 * rho_f * t * t * (kPi * d * d / 4.0) * std::pow(eps, -chi);
   return K * us;
 }
 
-template <class K>
+// Saffman (1965) shear lift with the correction of Mei (1992): for the interstitial slip
+// ur = u_f - v and the fluid vorticity w, f = 1.615 d^2 sqrt(rho_f mu / |w|) (ur x w) C(Re_p, b),
+// Re_p = rho_f d |ur|/mu, Re_s = rho_f d^2 |w|/mu, b = Re_s/(2 Re_p);
+// C = (1 - 0.3314 sqrt b) exp(-Re_p/10) + 0.3314 sqrt b (Re_p <= 40), 0.0524 sqrt(b Re_p) above.
+inline Vec3 lift_force(const Vec3& ur, const Vec3& w, double d, double rho_f, double mu, bool mei) {
+  const double wn = w.norm();
+  if (!(wn > 0)) return Vec3::Zero();
+  Vec3 f = 1.615 * d * d * std::sqrt(rho_f * mu / wn) * ur.cross(w);
+  if (mei) {
+    const double Rep = std::max(rho_f * d * ur.norm() / mu, 1e-300), Res = rho_f * d * d * wn / mu;
+    const double sb = std::sqrt(0.5 * Res / Rep);
+    const double C = Rep <= 40.0 ? std::exp(-0.1 * Rep) - 0.3314 * sb * std::expm1(-0.1 * Rep)
+                                 : 0.0524 * std::sqrt(0.5 * Res);
+    f *= C;
+  }
+  return f;
+}
+
+template <class K, bool Lift>
 void interp_loop(Solver& S, int nt) {
   GrainSet& gr = S.grains_mut();
   const auto& p = S.fp_;
@@ -89,7 +146,7 @@ void interp_loop(Solver& S, int nt) {
   const std::int64_t n = static_cast<std::int64_t>(gr.size());
   const bool hc_const = m.hc_constant;
   const double hc0 = m.hc, ihc0 = hc_const ? 1.0 / m.hc : 0.0;
-  const double half = 0.5 * S.dt_pending_public();
+  const double half = S.grain_half();
   const bool moving = S.time() >= m.release_time;
   const double *__restrict X = p.x.data(), *__restrict Y = p.y.data(), *__restrict Z = p.z.data();
   const double *__restrict VX = p.vx.data(), *__restrict VY = p.vy.data(), *__restrict VZ = p.vz.data();
@@ -112,7 +169,9 @@ void interp_loop(Solver& S, int nt) {
       const std::int32_t* __restrict idx = nb.idx.data();
       double sV = 0, sS = 0, se = 0, sux = 0, suy = 0, suz = 0, sfx = 0, sfy = 0, sfz = 0;
       double spx = 0, spy = 0, spz = 0;
-#pragma omp simd reduction(+ : sV, sS, se, sux, suy, suz, sfx, sfy, sfz, spx, spy, spz)
+      // lift: curl u = sum_b V_b F (x_j - x_b) x (u_b - u_f), from sum V_b F r x u_b and sum V_b F r
+      double cx = 0, cy = 0, cz = 0, gx = 0, gy = 0, gz = 0;
+#pragma omp simd reduction(+ : sV, sS, se, sux, suy, suz, sfx, sfy, sfz, spx, spy, spz, cx, cy, cz, gx, gy, gz)
       for (int q = 0; q < cnt; ++q) {
         const std::int32_t k = idx[q];
         const double dx = xj[0] - X[k], dy = xj[1] - Y[k], dz = xj[2] - Z[k];
@@ -138,6 +197,15 @@ void interp_loop(Solver& S, int nt) {
         spx -= fp * dx;
         spy -= fp * dy;
         spz -= fp * dz;
+        if constexpr (Lift) {
+          const double fv = Vb * K::F_ih(r, IH[k]) * FM[k];
+          cx += fv * (dy * VZ[k] - dz * VY[k]);
+          cy += fv * (dz * VX[k] - dx * VZ[k]);
+          cz += fv * (dx * VY[k] - dy * VX[k]);
+          gx += fv * dx;
+          gy += fv * dy;
+          gz += fv * dz;
+        }
       }
       const double Vj = kPi * gr.d[j] * gr.d[j] * gr.d[j] / 6.0;
       gr.f_press[j] = Vj * Vec3(spx, spy, spz);  // -V grad P, pairwise with the fluid
@@ -151,6 +219,8 @@ void interp_loop(Solver& S, int nt) {
         gr.eps[j] = 1.0;
         gr.uf[j].setZero();
         if (!gr.t_drag.empty()) gr.t_drag[j] = 1e300;
+        if (!gr.f_am.empty()) gr.f_am[j].setZero();
+        if (!gr.f_lift.empty()) gr.f_lift[j].setZero();
         continue;
       }
       const double eps = se / sV;
@@ -179,7 +249,30 @@ void interp_loop(Solver& S, int nt) {
         }
         gr.f_drag[j] = fd;
         f += fd;
-        gr.t_drag[j] = Kd > 0 ? gr.m[j] / (eps * Kd) : 1e300;
+        const double meff = gr.m[j] + (eff.addedMass ? m.c_added * m.rho0 * Vj : 0.0);
+        gr.t_drag[j] = Kd > 0 ? meff / (eps * Kd) : 1e300;
+      }
+      if constexpr (Lift) {
+        const Vec3 vj = moving ? Vec3(gr.v[j] + half * gr.a[j]) : Vec3::Zero();
+        const Vec3 w = Vec3(cx, cy, cz) - Vec3(gx, gy, gz).cross(uf);
+        const Vec3 fl = lift_force(uf - vj, w, gr.d[j], m.rho0, m.mu, m.lift_mei);
+        gr.f_lift[j] = fl;
+        f += fl;
+      }
+      if (eff.addedMass) {
+        // (m + m_a) dv/dt = F + m g + m_a a_f, a_f = <a_pv> + g the fluid's acceleration at the grain:
+        // the added-mass force m_a (a_f - dv/dt) is solved with the other forces of this evaluation
+        const double ma = m.c_added * m.rho0 * Vj;
+        const Vec3 af = Vec3(sfx, sfy, sfz) / (sV * m.rho0) + m.g;
+        Vec3 aj = Vec3::Zero();
+        if (moving) {
+          Vec3 F = f + gr.f_contact[j];
+          if (!gr.f_ext.empty()) F += gr.f_ext[j];
+          aj = (F + gr.m[j] * m.g + ma * af) / (gr.m[j] + ma);
+        }
+        gr.af[j] = af;
+        gr.f_am[j] = ma * (af - aj);
+        f += gr.f_am[j];
       }
       gr.f_fluid[j] = f;
     }
@@ -245,8 +338,14 @@ void Solver::stage_coupling() {
       p.apz[s] = a[2];
     }
   }
-  if (mdl_.kernel == KernelType::WendlandC2) interp_loop<WendlandC2>(*this, nt);
-  else interp_loop<CubicSpline>(*this, nt);
+  const bool wl = mdl_.kernel == KernelType::WendlandC2;
+  if (eff_.lift) {
+    if (wl) interp_loop<WendlandC2, true>(*this, nt);
+    else interp_loop<CubicSpline, true>(*this, nt);
+  } else {
+    if (wl) interp_loop<WendlandC2, false>(*this, nt);
+    else interp_loop<CubicSpline, false>(*this, nt);
+  }
 }
 
 void Solver::stage_reaction() {
@@ -299,6 +398,8 @@ void Solver::stage_body_forces() {
       if (ext) f += gr_.f_ext[j];
       gr_.a[j] = f / gr_.m[j] + g;
     }
+    if (eff_.rotation())
+      for (std::int64_t j = 0; j < n; ++j) gr_.alpha[j] = gr_.torque[j] / (0.1 * gr_.m[j] * gr_.d[j] * gr_.d[j]);
     if (mdl_.rigid && n > 0) {
       // rigid block: every grain moves with the mean acceleration (total force / total mass)
       Vec3 F = Vec3::Zero();

@@ -1,7 +1,10 @@
-// sphdem — the grains (physics.md §2): packing with periodic images, and the linear
-// spring-dashpot normal contact between grains and against wall planes.
+// sphdem — the grains (physics.md §2): packing with periodic images; normal contact between
+// grains and against wall planes (linear spring-dashpot, or Hertz with Tsuji-type damping);
+// tangential friction with history (Cundall-Strack spring and Coulomb limit) and rolling
+// resistance (constant torque), both of which make the grains rotate; DEM sub-stepping.
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 #include "parallel.hpp"
 #include "solver.hpp"
@@ -27,7 +30,7 @@ void Solver::pack_grains(GrainPacked& g, double range) {
   rs(g.x); rs(g.y); rs(g.z); rs(g.vx); rs(g.vy); rs(g.vz); rs(g.d); rs(g.m); rs(g.V);
   g.src.resize(nc);
   g.owned_slot.resize(n);
-  const double half = 0.5 * dt_pending_;
+  const double half = grain_half();
   const bool moving = t_ >= mdl_.release_time;
   const std::int64_t nci = static_cast<std::int64_t>(nc);
 #pragma omp parallel for schedule(static) num_threads(nt)
@@ -72,45 +75,227 @@ inline double beta_from_e(double e, double k, double mred) {
 }
 }  // namespace
 
-void Solver::stage_contacts() {
+namespace {
+// Normal laws: force magnitude (positive = repulsive) for overlap delta, closing speed ddot,
+// effective radius R and reduced mass mred; kt: the tangential stiffness basis (k_n, or the Hertz
+// contact's tangent stiffness).
+// beta: the normal dashpot coefficient (the tangential dashpot has the same damping ratio).
+struct LinearLaw {
+  double k, beta0, e;
+  bool use_e;
+  inline double normal(double delta, double ddot, double, double mred, double& kt, double& beta) const {
+    beta = use_e ? beta_from_e(e, k, mred) : beta0;
+    kt = k;
+    return k * delta + beta * ddot;
+  }
+};
+struct HertzLaw {
+  double E, zeta;  // E*: effective modulus of a pair; zeta from the restitution coefficient
+  inline double normal(double delta, double ddot, double R, double mred, double& kt, double& beta) const {
+    const double sq = std::sqrt(R * delta);
+    const double Sn = 2.0 * E * sq;  // tangent stiffness dF/ddelta
+    kt = Sn;
+    // Tsuji-type damping: 2 sqrt(5/6) zeta sqrt(S_n m*)
+    beta = 1.8257418583505538 * zeta * std::sqrt(Sn * mred);
+    return (4.0 / 3.0) * E * sq * delta + beta * ddot;
+  }
+};
+
+// The tangential spring-dashpot of a contact: carry the spring into the current tangent plane
+// (keeping its length), add the tangential slip vt dt, cap spring + dashpot at the Coulomb limit
+// mu |fn| (the spring then holds what the cap leaves); returns the force on this grain.
+inline Vec3 tangential(Vec3& xi, const Vec3& n, const Vec3& vt, double dt, double kt, double bt, double mu,
+                       double fn) {
+  const double len = xi.norm();
+  xi -= xi.dot(n) * n;
+  const double lp = xi.norm();
+  if (lp > 0) xi *= len / lp;
+  xi += dt * vt;
+  Vec3 ft = -kt * xi - bt * vt;
+  const double fmax = mu * std::max(fn, 0.0), fm = ft.norm();
+  if (fm > fmax) {
+    ft *= fmax / fm;
+    xi = kt > 0 ? Vec3(-(ft + bt * vt) / kt) : Vec3::Zero().eval();
+  }
+  return ft;
+}
+
+inline ContactHistory* find_history(std::vector<ContactHistory>& h, Index partner) {
+  for (auto& c : h)
+    if (c.partner == partner) return &c;
+  return nullptr;
+}
+}  // namespace
+
+template <class Law, bool Fric, bool Roll>
+void Solver::contacts_loop() {
+  constexpr bool Rot = Fric || Roll;
   const int nt = resolve_threads(mdl_.threads);
   const GrainPacked& g = gpc_;
   const std::int64_t n = static_cast<std::int64_t>(gr_.size());
-  const double k = mdl_.kn, beta0 = mdl_.damping, e = mdl_.restitution;
-  const bool use_e = e > 0;
   const auto& planes = mdl_.planes;
-#pragma omp parallel for schedule(dynamic, 64) num_threads(nt)
+  Law law;
+  if constexpr (std::is_same_v<Law, LinearLaw>) {
+    law.k = mdl_.kn;
+    law.beta0 = mdl_.damping;
+    law.e = mdl_.restitution;
+    law.use_e = mdl_.restitution > 0;
+  } else {
+    law.E = mdl_.E_eff;
+    const double e = mdl_.restitution > 0 ? mdl_.restitution : 1.0;
+    const double le = std::log(e);
+    law.zeta = -le / std::sqrt(kPi * kPi + le * le);
+  }
+  const double mu = mdl_.mu_fric, kt_ratio = mdl_.kt_ratio, mur = mdl_.mu_roll;
+  const double sqrt_ratio = std::sqrt(kt_ratio);  // the tangential dashpot: the normal damping ratio
+  const double dt = contact_dt_;  // slip accumulates over the time the grains moved
+  const double dt_roll = dt_pending_;
+  double omax = 0.0;
+#pragma omp parallel for schedule(dynamic, 64) num_threads(nt) reduction(max : omax)
   for (std::int64_t i = 0; i < n; ++i) {
     const std::int32_t si = g.owned_slot[i];
     const Vec3 xi(g.x[si], g.y[si], g.z[si]);
     const Vec3 vi(g.vx[si], g.vy[si], g.vz[si]);
     const double ri = 0.5 * g.d[si], mi = g.m[si];
-    Vec3 f = Vec3::Zero();
+    Vec3 f = Vec3::Zero(), tq = Vec3::Zero();
+    // rotation: the slip velocity at the contact uses the step's mid-point velocities (those that
+    // moved the grains), the same on both sides of a pair
+    // the previous springs move to a per-thread buffer and the grain's list is rebuilt from the
+    // contacts found now (both buffers keep their capacity: no allocation once warm)
+    static thread_local std::vector<ContactHistory> old;
+    std::vector<ContactHistory>* hist = nullptr;
+    Vec3 wi = Vec3::Zero(), vmi = Vec3::Zero();
+    if constexpr (Rot) wi = gr_.w[i];
+    if constexpr (Fric) {
+      hist = &gr_.hist[i];
+      old.swap(*hist);
+      hist->clear();
+      vmi = gr_.v[i];
+    }
+    const double Ii = 0.1 * mi * g.d[si] * g.d[si];
+    // li, lj: lever arms from the centres to the contact point (the middle of a pair's overlap, the
+    // plane's surface), so that the contact torques and the force couple conserve angular momentum
+    auto contact = [&](const Vec3& nij, double delta, double ddot, double R, double mred, const Vec3& vmj,
+                       const Vec3& wj, double li, double lj, double Ij, Index partner) {
+      double kt = 0, beta = 0;
+      const double fn = law.normal(delta, ddot, R, mred, kt, beta);
+      f += fn * nij;
+      omax = std::max(omax, delta / R);
+      if constexpr (Fric) {
+        const Vec3 vrel = (vmi - vmj) - (li * wi + lj * wj).cross(nij);
+        const Vec3 vt = vrel - vrel.dot(nij) * nij;
+        ContactHistory* h = find_history(old, partner);
+        ContactHistory c;
+        c.partner = partner;
+        if (h) c.xi = h->xi;
+        const Vec3 ft = tangential(c.xi, nij, vt, dt, kt_ratio * kt, sqrt_ratio * beta, mu, fn);
+        hist->push_back(c);
+        f += ft;
+        tq += (-li * nij).cross(ft);
+      }
+      if constexpr (Roll) {
+        Vec3 wr = wi - wj;
+        wr -= wr.dot(nij) * nij;
+        const double wn = wr.norm();
+        if (wn > 0) {
+          // constant torque mu_r R* |f_n|, capped so that it cannot reverse the rolling in one step
+          const double Ired = Ij > 0 ? Ii * Ij / (Ii + Ij) : Ii;
+          double m = mur * R * std::max(fn, 0.0);
+          if (dt_roll > 0) m = std::min(m, Ired * wn / dt_roll);
+          tq -= (m / wn) * wr;
+        }
+      }
+    };
     g.grid.for_ranges(xi, [&](std::int32_t b, std::int32_t en) {
       for (std::int32_t s = b; s < en; ++s) {
         if (s == si) continue;
         const Vec3 rij(xi[0] - g.x[s], xi[1] - g.y[s], xi[2] - g.z[s]);
-        const double sum_r = ri + 0.5 * g.d[s];
+        const double rs = 0.5 * g.d[s];
+        const double sum_r = ri + rs;
         const double r2 = rij.squaredNorm();
         if (r2 >= sum_r * sum_r || r2 == 0.0) continue;
         const double r = std::sqrt(r2);
         const Vec3 nij = rij / r;  // from j to i
         const double delta = sum_r - r;
         const double ddot = -(vi - Vec3(g.vx[s], g.vy[s], g.vz[s])).dot(nij);  // closing speed
-        const double beta = use_e ? beta_from_e(e, k, mi * g.m[s] / (mi + g.m[s])) : beta0;
-        f += (k * delta + beta * ddot) * nij;
+        const std::int32_t j = g.src[s];
+        Vec3 vmj = Vec3::Zero(), wj = Vec3::Zero();
+        if constexpr (Fric) vmj = gr_.v[j];
+        if constexpr (Rot) wj = gr_.w[j];
+        contact(nij, delta, ddot, ri * rs / sum_r, mi * g.m[s] / (mi + g.m[s]), vmj, wj, ri - 0.5 * delta,
+                rs - 0.5 * delta, 0.1 * g.m[s] * g.d[s] * g.d[s], gr_.id[j]);
       }
     });
-    for (const auto& pl : planes) {
+    for (std::size_t q = 0; q < planes.size(); ++q) {
+      const auto& pl = planes[q];
       const double dist = (xi - pl.p).dot(pl.n);
       const double delta = ri - dist;
       if (delta <= 0) continue;
-      const double ddot = -vi.dot(pl.n);
-      const double beta = use_e ? beta_from_e(e, k, mi) : beta0;
-      f += (k * delta + beta * ddot) * pl.n;
+      contact(pl.n, delta, -vi.dot(pl.n), ri, mi, Vec3::Zero(), Vec3::Zero(), dist, 0.0, 0.0,
+              -1 - static_cast<Index>(q));
     }
     gr_.f_contact[i] = f;
+    if constexpr (Rot) gr_.torque[i] = tq;
   }
+  max_overlap_ = omax;
+}
+
+void Solver::stage_contacts() {
+  const bool hz = mdl_.contact == ContactModel::Hertz;
+  const int key = (eff_.friction ? 1 : 0) + (eff_.rollingResistance ? 2 : 0);
+  if (hz) {
+    switch (key) {
+      case 0: contacts_loop<HertzLaw, false, false>(); break;
+      case 1: contacts_loop<HertzLaw, true, false>(); break;
+      case 2: contacts_loop<HertzLaw, false, true>(); break;
+      default: contacts_loop<HertzLaw, true, true>(); break;
+    }
+  } else {
+    switch (key) {
+      case 0: contacts_loop<LinearLaw, false, false>(); break;
+      case 1: contacts_loop<LinearLaw, true, false>(); break;
+      case 2: contacts_loop<LinearLaw, false, true>(); break;
+      default: contacts_loop<LinearLaw, true, true>(); break;
+    }
+  }
+}
+
+void Solver::dem_substeps(double dt) {
+  ScopedTimer tm(prof_["contacts.subSteps"]);
+  const int S = mdl_.substeps, nt = resolve_threads(mdl_.threads);
+  const double ds = dt / S, hs = 0.5 * ds, t0 = t_;
+  const std::int64_t n = static_cast<std::int64_t>(gr_.size());
+  const bool rot = eff_.rotation();
+  // every acceleration but the contacts' is held over the fluid step
+  a_hold_.resize(gr_.size());
+  for (std::int64_t j = 0; j < n; ++j) a_hold_[j] = gr_.a[j] - gr_.f_contact[j] / gr_.m[j];
+  double dmax = 0;
+  for (double d : gr_.d) dmax = std::max(dmax, d);
+  for (int s = 0; s < S; ++s) {
+#pragma omp parallel for schedule(static) num_threads(nt)
+    for (std::int64_t j = 0; j < n; ++j) {
+      gr_.v[j] += hs * gr_.a[j];
+      gr_.x[j] += ds * gr_.v[j];
+      if (rot) gr_.w[j] += hs * gr_.alpha[j];
+    }
+    t_ = t0 + (s + 1) * ds;
+    wrap_periodic();
+    dt_pending_ = ds;
+    contact_dt_ = ds;
+    grains_done_ = false;
+    pack_grains(gpc_, dmax);
+    stage_contacts();
+#pragma omp parallel for schedule(static) num_threads(nt)
+    for (std::int64_t j = 0; j < n; ++j) {
+      gr_.a[j] = a_hold_[j] + gr_.f_contact[j] / gr_.m[j];
+      gr_.v[j] += hs * gr_.a[j];
+      if (rot) {
+        gr_.alpha[j] = gr_.torque[j] / (0.1 * gr_.m[j] * gr_.d[j] * gr_.d[j]);
+        gr_.w[j] += hs * gr_.alpha[j];
+      }
+    }
+  }
+  t_ = t0;
 }
 
 }  // namespace sphdem

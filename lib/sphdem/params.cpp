@@ -135,7 +135,7 @@ std::vector<ParamSpec> build_specs() {
   const std::vector<std::string> effects = {
       "auto",    "fluid",   "viscosity", "artificialViscosity", "gravity",
       "walls",   "grains",  "contacts",  "coupling",            "drag",
-      "twoWay",  "damping"};
+      "twoWay",  "damping", "addedMass", "lift", "friction", "rollingResistance"};
   std::vector<ParamSpec> v;
   // ---- constant/transportProperties: the fluid --------------------------------------------
   v.push_back(R("constant/transportProperties/rho", DDens, "kg/m^3", "1000", 0, kInf, "fluid",
@@ -195,8 +195,28 @@ std::vector<ParamSpec> build_specs() {
                 true, true));
   v.push_back(R("constant/physicsProperties/damping/endTime", DTime, "s", "", -kInf, kInf,
                 "damping", "the relaxation damping acts while t < endTime", false, true));
-  v.push_back(W("constant/physicsProperties/contacts/model", "linear", {"linear"}, "contacts",
-                "normal contact law between grains and against planes"));
+  v.push_back(W("constant/physicsProperties/contacts/model", "linear", {"linear", "hertz"}, "contacts",
+                "normal contact law between grains and against planes: linear spring-dashpot, or "
+                "Hertz (f = 4/3 E* sqrt(R*) delta^(3/2)) with the Tsuji-type damping "
+                "2 sqrt(5/6) zeta sqrt(2 E* sqrt(R* delta) m*) from the restitution coefficient"));
+  v.push_back(R("constant/physicsProperties/contacts/youngModulus", DPress, "Pa", "", 0, kInf,
+                "contacts", "Young's modulus E of the grains and planes (model hertz)", true, true));
+  v.push_back(R("constant/physicsProperties/contacts/poissonRatio", D0, "-", "0.3", -1, 0.5,
+                "contacts", "Poisson's ratio nu of the grains and planes (model hertz): E* = E/(2(1 - nu^2)) "
+                "for a grain pair, E/(1 - nu^2) against a plane"));
+  v.push_back(R("constant/physicsProperties/contacts/friction/coefficient", D0, "-", "", 0, kInf,
+                "friction", "Coulomb friction coefficient mu: |f_t| <= mu |f_n|", false, true));
+  v.push_back(R("constant/physicsProperties/contacts/friction/stiffnessRatio", D0, "-", "0.2857142857142857",
+                0, kInf, "friction",
+                "tangential spring stiffness k_t as a fraction of the normal stiffness (of k_n, or "
+                "of the Hertz contact's current tangent stiffness); 2/7 matches the normal and "
+                "tangential oscillation periods",
+                true));
+  v.push_back(R("constant/physicsProperties/contacts/rollingResistance/coefficient", D0, "-", "",
+                0, kInf, "rollingResistance",
+                "rolling friction coefficient mu_r: a torque mu_r R* |f_n| against the relative "
+                "rolling (constant-torque model)",
+                false, true));
   v.push_back(R("constant/physicsProperties/contacts/stiffness", DStiff, "N/m", "", 0, kInf,
                 "contacts", "normal spring stiffness k of the linear spring-dashpot", true,
                 true));
@@ -230,8 +250,17 @@ std::vector<ParamSpec> build_specs() {
                 "coupling",
                 "smallest allowed h/d: a grain larger than the fluid resolution allows is an "
                 "input error (the model is unresolved)"));
-  v.push_back(W("constant/physicsProperties/drag/model", "stokes", {"stokes", "diFelice"},
-                "drag", "drag closure f_d(eps, u_s)"));
+  v.push_back(W("constant/physicsProperties/drag/model", "stokes",
+                {"stokes", "diFelice", "schillerNaumann", "ergunWenYu", "beetstra"}, "drag",
+                "drag closure f_d(eps, u_s): Stokes; Di Felice (1994); Schiller-Naumann (a single "
+                "sphere); Ergun below eps = 0.8 and Wen-Yu above (Gidaspow 1994); Beetstra, van der "
+                "Hoef & Kuipers (2007)"));
+  v.push_back(R("constant/physicsProperties/addedMass/coefficient", D0, "-", "0.5", 0, kInf,
+                "addedMass",
+                "added-mass coefficient C_a: the grain is accelerated with C_a rho_f V (Du_f/Dt - "
+                "dv/dt) (0.5 for a sphere)"));
+  v.push_back(B("constant/physicsProperties/lift/meiCorrection", "true", "lift",
+                "apply the finite-Reynolds correction of Mei (1992) to the Saffman (1965) lift"));
   v.push_back(B("constant/physicsProperties/drag/implicit", "false", "drag",
                 "semi-implicit drag: the velocity update is implicit in the drag (Crank-Nicolson over a step), so dt "
                 "is not held to the drag relaxation limit"));
@@ -261,6 +290,10 @@ std::vector<ParamSpec> build_specs() {
                 "contact limit dt <= contact t_c (t_c/50)", true));
   v.push_back(R("system/sphSchemes/timeStep/drag", D0, "-", "0.2", 0, kInf, "drag",
                 "drag relaxation limit dt <= drag t_d, t_d = rho_p d^2/(18 mu)", true));
+  v.push_back(I("system/sphSchemes/timeStep/demSubSteps", "1", 1, 100000, "contacts",
+                "DEM sub-steps per fluid step: the grains are advanced this many times under their "
+                "contact forces (fluid forces held) inside each fluid step, so that stiff contacts "
+                "do not hold the fluid to the contact time limit"));
   v.push_back(R("system/sphSchemes/timeStep/safety", D0, "-", "1", 0, kInf, "core",
                 "multiplies every stability limit", true));
   v.push_back(R("system/sphSchemes/guard/densityRatioMin", D0, "-", "0.7", 0, kInf, "core",

@@ -25,6 +25,10 @@ std::vector<std::string> Effects::names() const {
   if (drag) n.push_back("drag");
   if (twoWay) n.push_back("twoWay");
   if (damping) n.push_back("damping");
+  if (addedMass) n.push_back("addedMass");
+  if (lift) n.push_back("lift");
+  if (friction) n.push_back("friction");
+  if (rollingResistance) n.push_back("rollingResistance");
   return n;
 }
 
@@ -127,6 +131,13 @@ Index Solver::add_grains(std::size_t n, const double* x, const double* v, const 
     if (!gr_.S.empty()) gr_.S.push_back(0.0);
     if (!gr_.t_drag.empty()) gr_.t_drag.push_back(1e300);
     if (!gr_.f_ext.empty()) gr_.f_ext.push_back(Vec3::Zero());
+    if (!gr_.f_am.empty()) gr_.f_am.push_back(Vec3::Zero());
+    if (!gr_.af.empty()) gr_.af.push_back(Vec3::Zero());
+    if (!gr_.f_lift.empty()) gr_.f_lift.push_back(Vec3::Zero());
+    if (!gr_.w.empty()) gr_.w.push_back(Vec3::Zero());
+    if (!gr_.alpha.empty()) gr_.alpha.push_back(Vec3::Zero());
+    if (!gr_.torque.empty()) gr_.torque.push_back(Vec3::Zero());
+    if (!gr_.hist.empty()) gr_.hist.emplace_back();
   }
   return first;
 }
@@ -169,6 +180,8 @@ std::size_t Solver::remove(Phase ph, std::size_t n, const Index* ids) {
     erase_marked(gr_.f_contact, k); erase_marked(gr_.f_fluid, k); erase_marked(gr_.f_drag, k);
     erase_marked(gr_.eps, k); erase_marked(gr_.f_press, k); erase_marked(gr_.shepard, k); erase_marked(gr_.uf, k);
     erase_marked(gr_.S, k); erase_marked(gr_.t_drag, k); erase_marked(gr_.f_ext, k);
+    erase_marked(gr_.f_am, k); erase_marked(gr_.af, k); erase_marked(gr_.f_lift, k);
+    erase_marked(gr_.w, k); erase_marked(gr_.alpha, k); erase_marked(gr_.torque, k); erase_marked(gr_.hist, k);
   } else {
     auto k = mark(wl_.id);
     removed = std::count(k.begin(), k.end(), 1);
@@ -202,6 +215,10 @@ void Solver::resolve_effects() {
       else if (w == "drag") eff_.drag = true;
       else if (w == "twoWay") eff_.twoWay = true;
       else if (w == "damping") eff_.damping = true;
+      else if (w == "addedMass") eff_.addedMass = true;
+      else if (w == "lift") eff_.lift = true;
+      else if (w == "friction") eff_.friction = true;
+      else if (w == "rollingResistance") eff_.rollingResistance = true;
     }
   }
   const std::string eff_at = params_.has("constant/physicsProperties/effects")
@@ -216,6 +233,8 @@ void Solver::resolve_effects() {
   need(eff_.coupling && !(eff_.fluid && eff_.grains), "coupling", "'fluid' and 'grains'");
   need(eff_.drag && !eff_.coupling, "drag", "'coupling'");
   need(eff_.twoWay && !eff_.coupling, "twoWay", "'coupling'");
+  need((eff_.addedMass || eff_.lift) && !eff_.coupling, "addedMass/lift", "'coupling'");
+  need((eff_.friction || eff_.rollingResistance) && !eff_.contacts, "friction/rollingResistance", "'contacts'");
   if (!fl_.id.empty() && !eff_.fluid)
     throw Error(Status::SPHDEM_ERR_INPUT, eff_at + ": keyword 'effects': fluid particles are present but the effect 'fluid' is not active");
   if (!gr_.id.empty() && !eff_.grains)
@@ -279,7 +298,23 @@ void Solver::resolve_model() {
     m.release_time = p.real("constant/grainProperties/releaseTime");
   }
   if (eff_.contacts) {
-    m.kn = p.real("constant/physicsProperties/contacts/stiffness");
+    m.contact = p.word("constant/physicsProperties/contacts/model") == "hertz" ? ContactModel::Hertz : ContactModel::Linear;
+    if (m.contact == ContactModel::Hertz) {
+      const double E = p.real("constant/physicsProperties/contacts/youngModulus");
+      const double nu = p.real("constant/physicsProperties/contacts/poissonRatio");
+      m.E_eff = E / (2.0 * (1.0 - nu * nu));
+    } else {
+      m.kn = p.real("constant/physicsProperties/contacts/stiffness");
+    }
+    if (eff_.friction) {
+      m.mu_fric = p.real("constant/physicsProperties/contacts/friction/coefficient");
+      m.kt_ratio = p.real("constant/physicsProperties/contacts/friction/stiffnessRatio");
+    }
+    if (eff_.rollingResistance) m.mu_roll = p.real("constant/physicsProperties/contacts/rollingResistance/coefficient");
+    m.substeps = static_cast<int>(p.integer("system/sphSchemes/timeStep/demSubSteps"));
+    if (m.substeps > 1 && m.rigid)
+      throw Error(Status::SPHDEM_ERR_INPUT, p.get("system/sphSchemes/timeStep/demSubSteps").origin +
+                                                ": keyword 'demSubSteps': sub-steps are not available for a rigid block (motion rigid)");
     const bool has_e = p.has("constant/physicsProperties/contacts/restitution");
     const bool has_b = p.has("constant/physicsProperties/contacts/damping");
     if (has_e && has_b)
@@ -288,6 +323,9 @@ void Solver::resolve_model() {
     m.restitution = has_e ? p.real("constant/physicsProperties/contacts/restitution") : -1.0;
     m.damping = p.real("constant/physicsProperties/contacts/damping");
     m.k_contact = p.real("system/sphSchemes/timeStep/contact");
+    if (m.contact == ContactModel::Hertz && m.restitution < 0 && m.damping > 0)
+      throw Error(Status::SPHDEM_ERR_INPUT, p.get("constant/physicsProperties/contacts/damping").origin +
+                                                ": keyword 'damping': the Hertz model takes its damping from 'restitution'");
     for (const auto& name : p.names_under("constant/physicsProperties/contacts/planes")) {
       const std::string base = "constant/physicsProperties/contacts/planes/" + name;
       Model::Plane pl;
@@ -318,13 +356,24 @@ void Solver::resolve_model() {
     }
   }
   if (eff_.drag) {
-    m.drag = p.word("constant/physicsProperties/drag/model") == "diFelice" ? DragModel::DiFelice : DragModel::Stokes;
+    const std::string dm = p.word("constant/physicsProperties/drag/model");
+    m.drag = dm == "diFelice" ? DragModel::DiFelice
+             : dm == "schillerNaumann" ? DragModel::SchillerNaumann
+             : dm == "ergunWenYu" ? DragModel::ErgunWenYu
+             : dm == "beetstra" ? DragModel::Beetstra : DragModel::Stokes;
     m.drag_implicit = p.boolean("constant/physicsProperties/drag/implicit");
     if (m.drag_implicit && m.rigid)
       throw Error(Status::SPHDEM_ERR_INPUT, p.get("constant/physicsProperties/drag/implicit").origin +
                                                 ": keyword 'drag/implicit': semi-implicit drag is not available for a rigid block (motion rigid)");
     m.k_drag = p.real("system/sphSchemes/timeStep/drag");
   }
+  if (eff_.addedMass) {
+    m.c_added = p.real("constant/physicsProperties/addedMass/coefficient");
+    if (m.drag_implicit)
+      throw Error(Status::SPHDEM_ERR_INPUT, p.get("constant/physicsProperties/drag/implicit").origin +
+                                                ": keyword 'drag/implicit': semi-implicit drag is not available together with the effect 'addedMass'");
+  }
+  if (eff_.lift) m.lift_mei = p.boolean("constant/physicsProperties/lift/meiCorrection");
   mdl_ = m;
 }
 
@@ -344,8 +393,19 @@ void Solver::build_stages() {
     if (eff_.artificialViscosity) n += "+artificialViscosity";
     stages_.push_back({n, &Solver::stage_fluid_forces});
   }
-  if (eff_.contacts) stages_.push_back({"contacts", &Solver::stage_contacts});
-  if (eff_.coupling) stages_.push_back({eff_.drag ? "coupling.interpolate+drag" : "coupling.interpolate", &Solver::stage_coupling});
+  if (eff_.contacts) {
+    std::string n = "contacts";
+    if (eff_.friction) n += "+friction";
+    if (eff_.rollingResistance) n += "+rollingResistance";
+    stages_.push_back({n, &Solver::stage_contacts});
+  }
+  if (eff_.coupling) {
+    std::string n = "coupling.interpolate";
+    if (eff_.drag) n += "+drag";
+    if (eff_.lift) n += "+lift";
+    if (eff_.addedMass) n += "+addedMass";
+    stages_.push_back({n, &Solver::stage_coupling});
+  }
   if (eff_.twoWay) stages_.push_back({"twoWay.reaction", &Solver::stage_reaction});
   stages_.push_back({"bodyForces", &Solver::stage_body_forces});
 }
@@ -372,6 +432,17 @@ void Solver::initialize() {
   }
   if (eff_.twoWay) ensure(fl_.f_cpl, fl_.size(), Vec3::Zero().eval());
   if (eff_.drag) ensure(gr_.t_drag, gr_.size(), 1e300);
+  if (eff_.addedMass) {
+    ensure(gr_.f_am, gr_.size(), Vec3::Zero().eval());
+    ensure(gr_.af, gr_.size(), Vec3::Zero().eval());
+  }
+  if (eff_.lift) ensure(gr_.f_lift, gr_.size(), Vec3::Zero().eval());
+  if (eff_.rotation()) {
+    ensure(gr_.w, gr_.size(), Vec3::Zero().eval());
+    ensure(gr_.alpha, gr_.size(), Vec3::Zero().eval());
+    ensure(gr_.torque, gr_.size(), Vec3::Zero().eval());
+  }
+  if (eff_.friction) ensure(gr_.hist, gr_.size(), std::vector<ContactHistory>());
   // wall smoothing length: from the wall particle spacing implied by its mass
   for (std::size_t w = 0; w < wl_.size(); ++w) wl_.h[w] = mdl_.hfac * std::cbrt(wl_.m[w] / mdl_.rho0);
   // particles must start inside the domain
@@ -454,7 +525,22 @@ double Solver::stable_dt(std::string* limiter) const {
     if (amax_ratio > 0) consider(mdl_.k_force / std::sqrt(amax_ratio), "force");
     if (eff_.damping && t_ < mdl_.damp_end) consider(0.5 * mdl_.damp_tau, "damping");
   }
-  if (eff_.contacts && !gr_.m.empty()) {
+  if (eff_.contacts && !gr_.m.empty() && mdl_.contact == ContactModel::Hertz) {
+    // Hertz: the stiffness grows with the overlap; take the larger of the overlap found in the last
+    // evaluation and the one an impact at twice the largest grain speed reaches,
+    // delta = (15 m* v^2 / (16 E* sqrt(R*)))^(2/5), for the smallest grain
+    double mmin = 1e300, dmin = 1e300, vmax = 0;
+    for (std::size_t j = 0; j < gr_.size(); ++j) {
+      mmin = std::min(mmin, gr_.m[j]);
+      dmin = std::min(dmin, gr_.d[j]);
+      vmax = std::max(vmax, gr_.v[j].norm());
+    }
+    const double mred = 0.5 * mmin, R = 0.25 * dmin, v = 2.0 * vmax;
+    const double d_imp = std::pow(15.0 * mred * v * v / (16.0 * mdl_.E_eff * std::sqrt(R)), 0.4);
+    const double delta = std::max({d_imp, max_overlap_ * R, 1e-9 * R});
+    const double k = 2.0 * mdl_.E_eff * std::sqrt(R * delta);
+    consider(mdl_.k_contact * kPi * std::sqrt(mred / k) * mdl_.substeps, "contact");
+  } else if (eff_.contacts && !gr_.m.empty()) {
     double mmin = 1e300;
     for (double m : gr_.m) mmin = std::min(mmin, m);
     const double mred = 0.5 * mmin;
@@ -465,7 +551,7 @@ double Solver::stable_dt(std::string* limiter) const {
     }
     double w2 = mdl_.kn / mred - (beta / (2 * mred)) * (beta / (2 * mred));
     if (!(w2 > 0)) w2 = mdl_.kn / mred;
-    if (mdl_.kn > 0) consider(mdl_.k_contact * kPi / std::sqrt(w2), "contact");
+    if (mdl_.kn > 0) consider(mdl_.k_contact * kPi / std::sqrt(w2) * mdl_.substeps, "contact");
   }
   if (eff_.drag && !mdl_.drag_implicit && !gr_.t_drag.empty()) {
     double tmin = 1e300;
@@ -519,30 +605,41 @@ double Solver::step_once(double dt) {
     }
     const bool grains_move = eff_.grains && t_ >= mdl_.release_time;
     const std::int64_t ng = static_cast<std::int64_t>(gr_.size());
-    if (grains_move) {
+    const bool rot = eff_.rotation();
+    const bool sub = grains_move && eff_.contacts && mdl_.substeps > 1;
+    if (grains_move && !sub) {
 #pragma omp parallel for schedule(static) num_threads(nt)
       for (std::int64_t i = 0; i < ng; ++i) {
         gr_.v[i] += half * gr_.a[i];
         gr_.x[i] += dt * gr_.v[i];
+        if (rot) gr_.w[i] += half * gr_.alpha[i];
       }
-    } else {
+    } else if (!grains_move) {
       for (std::int64_t i = 0; i < ng; ++i) gr_.v[i].setZero();
+      if (rot) for (std::int64_t i = 0; i < ng; ++i) gr_.w[i].setZero();
     }
     for (std::size_t w = 0; w < wl_.size(); ++w) wl_.x[w] += dt * wl_.u[w];
+    tm.reset();
+    if (sub) dem_substeps(dt);  // the grains' whole step, in sub-steps under their contacts
     t_ += dt;
     ++nstep_;
     wrap_periodic();
-    tm.reset();
     if (nstep_ % mdl_.sort_interval == 0) sort_particles();
     dt_pending_ = dt;
+    contact_dt_ = sub ? 0.0 : (grains_move ? dt : 0.0);
+    grains_done_ = sub;
     compute_forces();
+    grains_done_ = false;
     tm = std::make_unique<ScopedTimer>(prof_["integrate"]);
     const bool grains_move_now = eff_.grains && t_ >= mdl_.release_time;
 #pragma omp parallel for schedule(static) num_threads(nt)
     for (std::int64_t i = 0; i < nf; ++i) fl_.v[i] += half * fl_.a[i];
-    if (grains_move_now && grains_move) {
+    if (grains_move_now && grains_move && !sub) {
 #pragma omp parallel for schedule(static) num_threads(nt)
-      for (std::int64_t i = 0; i < ng; ++i) gr_.v[i] += half * gr_.a[i];
+      for (std::int64_t i = 0; i < ng; ++i) {
+        gr_.v[i] += half * gr_.a[i];
+        if (rot) gr_.w[i] += half * gr_.alpha[i];
+      }
     }
     tm.reset();
     info_.dt = dt;
@@ -648,6 +745,8 @@ void Solver::sort_particles() {
     permute(gr_.f_contact, order); permute(gr_.f_fluid, order); permute(gr_.f_drag, order);
     permute(gr_.eps, order); permute(gr_.f_press, order); permute(gr_.shepard, order); permute(gr_.uf, order);
     permute(gr_.S, order); permute(gr_.t_drag, order); permute(gr_.f_ext, order);
+    permute(gr_.f_am, order); permute(gr_.af, order); permute(gr_.f_lift, order);
+    permute(gr_.w, order); permute(gr_.alpha, order); permute(gr_.torque, order); permute(gr_.hist, order);
   }
 }
 

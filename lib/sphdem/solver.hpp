@@ -31,11 +31,14 @@ struct Effects {
   bool fluid = false, viscosity = false, artificialViscosity = false, gravity = false;
   bool walls = false, grains = false, contacts = false, coupling = false, drag = false;
   bool twoWay = false, damping = false;
+  bool addedMass = false, lift = false, friction = false, rollingResistance = false;
+  bool rotation() const { return friction || rollingResistance; }
   std::vector<std::string> names() const;
 };
 
 enum class ViscModel { Morris, Monaghan };
-enum class DragModel { Stokes, DiFelice };
+enum class DragModel { Stokes, DiFelice, SchillerNaumann, ErgunWenYu, Beetstra };
+enum class ContactModel { Linear, Hertz };
 
 // Everything the hot loops need, resolved once at initialize().
 struct Model {
@@ -46,7 +49,12 @@ struct Model {
   double alpha_art = 0.0;
   Vec3 g = Vec3(0, 0, -9.81);
   // grains
+  ContactModel contact = ContactModel::Linear;
   double kn = 0, damping = 0, restitution = -1;  // restitution < 0: use damping
+  double E_eff = 0;                               // Hertz: E* = E / (2 (1 - nu^2)) of a like pair
+  double mu_fric = 0, kt_ratio = 2.0 / 7.0;       // friction: Coulomb coefficient, k_t / k_n
+  double mu_roll = 0;                             // rollingResistance coefficient
+  int substeps = 1;                               // DEM sub-steps per fluid step
   bool rigid = false;
   double release_time = -1e300;
   struct Plane { std::string name; Vec3 p, n; };
@@ -57,6 +65,8 @@ struct Model {
   double eps_min = 0.37, shepard_min = 0.5, min_resolution = 1.0;
   DragModel drag = DragModel::Stokes;
   bool drag_implicit = false;
+  double c_added = 0.5;                           // addedMass coefficient
+  bool lift_mei = true;                           // lift: Mei (1992) correction of Saffman
   // numerics
   double maxCo = 0.3, k_visc = 0.125, k_force = 0.25, k_contact = 0.02, k_drag = 0.2;
   double safety = 1.0, max_dt = 1e300;
@@ -164,6 +174,7 @@ class Solver {
   void stage_fluid_forces();       // momentum: pressure, viscosity, artificial viscosity
   void wall_extrapolate(bool with_pressure);
   void stage_contacts();
+  void dem_substeps(double dt);    // grain-only sub-cycles inside a fluid step (substeps > 1)
   void stage_coupling();
   void stage_reaction();
   void stage_body_forces();
@@ -184,6 +195,14 @@ class Solver {
   double dt_pending_ = 0;  // dt of the step under way (predictors)
  public:
   double dt_pending_public() const { return dt_pending_; }
+  // half the step for the grains' velocity predictor (0 once sub-steps have completed the grains'
+  // step); the time over which contact springs accumulate in the next contact evaluation
+  double grain_half() const { return grains_done_ ? 0.0 : 0.5 * dt_pending_; }
+  double contact_dt_ = 0.0;
+  bool grains_done_ = false;
+  double max_overlap_ = 0.0;
+  std::vector<Vec3> a_hold_;  // sub-steps: the grains' non-contact acceleration  // largest relative overlap delta/R* of the last contact evaluation (Hertz dt)
+  template <class Law, bool Fric, bool Roll> void contacts_loop();
 
  private:
   StepInfo info_;

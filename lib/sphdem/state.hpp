@@ -40,6 +40,14 @@ struct WallSet {
   std::size_t size() const { return id.size(); }
 };
 
+// Tangential spring of one contact (Cundall-Strack), kept by each of the two grains from its own
+// side (the two copies are exact negatives of each other). partner: the other grain's persistent id,
+// or -1 - plane index for a wall plane.
+struct ContactHistory {
+  Index partner = 0;
+  Vec3 xi = Vec3::Zero();
+};
+
 struct GrainSet {
   std::vector<Index> id;
   std::vector<Vec3> x, v, a;           // a: total acceleration of the last force evaluation
@@ -51,6 +59,12 @@ struct GrainSet {
   std::vector<double> S;               // S_j normaliser of the reaction (twoWay)
   std::vector<double> t_drag;          // local drag relaxation time (drag)
   std::vector<Vec3> f_ext;             // host external force [N]
+  std::vector<Vec3> f_am, f_lift;      // added-mass and lift parts of f_fluid (addedMass, lift)
+  std::vector<Vec3> af;                // interpolated fluid acceleration (addedMass)
+  // rotation (friction / rollingResistance)
+  std::vector<Vec3> w, alpha;          // angular velocity, angular acceleration of the last evaluation
+  std::vector<Vec3> torque;            // contact torque of the last force evaluation [N m]
+  std::vector<std::vector<ContactHistory>> hist;  // tangential springs (friction)
   std::size_t size() const { return id.size(); }
 };
 

@@ -2,6 +2,7 @@
 // the public C header.
 #pragma once
 #include <Eigen/Core>
+#include <Eigen/Geometry>  // cross products (rotation, lift)
 #include <cstdint>
 
 namespace sphdem {
