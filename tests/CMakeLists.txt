@@ -78,6 +78,8 @@ sphdem_validation_test(v300-hydrostatic)
 sphdem_validation_test(v301-poiseuille)
 sphdem_validation_test(v310-sedimentation)
 sphdem_validation_test(v320-stability)
+sphdem_validation_test(v330-packed-bed)
+sphdem_validation_test(v331-hindered-settling)
 
 # ---- ABI checks --------------------------------------------------------------------------------
 # The exported dynamic symbols must equal the committed list (a change to the ABI is deliberate).

@@ -150,6 +150,30 @@ void Solver::write(const std::string& path) const {
           }
           if (!gr_.t_drag.empty()) h5_write_doubles(g.get(), "dragTime", gr_.t_drag.data(), n, 1, ctx);
           if (!gr_.f_ext.empty()) h5_write_doubles(g.get(), "externalForce", flat(gr_.f_ext).data(), n, 3, ctx);
+          if (!gr_.f_am.empty()) h5_write_doubles(g.get(), "addedMassForce", flat(gr_.f_am).data(), n, 3, ctx);
+          if (!gr_.f_lift.empty()) h5_write_doubles(g.get(), "liftForce", flat(gr_.f_lift).data(), n, 3, ctx);
+          if (!gr_.w.empty()) {
+            h5_write_doubles(g.get(), "angularVelocity", flat(gr_.w).data(), n, 3, ctx);
+            h5_write_doubles(g.get(), "angularAcceleration", flat(gr_.alpha).data(), n, 3, ctx);
+            h5_write_doubles(g.get(), "torque", flat(gr_.torque).data(), n, 3, ctx);
+          }
+          if (!gr_.hist.empty()) {
+            // tangential springs: per grain its number of contacts, then (partner id, spring) flat
+            std::vector<std::int64_t> count(n), partner;
+            std::vector<Vec3> spring;
+            for (std::size_t j = 0; j < n; ++j) {
+              count[j] = static_cast<std::int64_t>(gr_.hist[j].size());
+              for (const auto& c : gr_.hist[j]) {
+                partner.push_back(c.partner);
+                spring.push_back(c.xi);
+              }
+            }
+            h5_write_int64(g.get(), "contactCount", count.data(), n, ctx);
+            if (!partner.empty()) {
+              h5_write_int64(g.get(), "contactPartner", partner.data(), partner.size(), ctx);
+              h5_write_doubles(g.get(), "contactSpring", flat(spring).data(), spring.size(), 3, ctx);
+            }
+          }
         }
         if (H5Fflush(f.get(), H5F_SCOPE_GLOBAL) < 0) throw Error(Status::SPHDEM_ERR_IO, path + ": cannot finish the file image");
         const ssize_t n = H5Fget_file_image(f.get(), nullptr, 0);
@@ -362,6 +386,38 @@ void Solver::read_locked(const std::string& path) {
       gr.f_drag.assign(n, Vec3::Zero());
     }
     if (h5_has(g.get(), "externalForce")) vec_field(g.get(), ctx, "externalForce", n, gr.f_ext, true);
+    if (h5_has(g.get(), "angularVelocity")) {
+      vec_field(g.get(), ctx, "angularVelocity", n, gr.w, true);
+      if (checkpoint) {
+        vec_field(g.get(), ctx, "angularAcceleration", n, gr.alpha, true);
+        vec_field(g.get(), ctx, "torque", n, gr.torque, true);
+      }
+    }
+    if (checkpoint && h5_has(g.get(), "contactCount")) {
+      std::vector<std::int64_t> count, partner;
+      if (h5_read_int64(g.get(), "contactCount", count, ctx + "/contactCount") != n)
+        throw Error(Status::SPHDEM_ERR_INPUT, ctx + "/contactCount: expected one entry per grain");
+      const std::size_t np = h5_has(g.get(), "contactPartner") ? h5_read_int64(g.get(), "contactPartner", partner, ctx + "/contactPartner") : 0;
+      std::vector<double> sp;
+      const std::size_t ns = h5_has(g.get(), "contactSpring") ? h5_read_doubles(g.get(), "contactSpring", sp, 3, ctx + "/contactSpring") : 0;
+      std::int64_t total = 0;
+      for (auto c : count) {
+        if (c < 0) throw Error(Status::SPHDEM_ERR_INPUT, ctx + "/contactCount: negative count");
+        total += c;
+      }
+      if (static_cast<std::size_t>(total) != np || np != ns)
+        throw Error(Status::SPHDEM_ERR_INPUT, ctx + "/contactPartner, contactSpring: their lengths do not match contactCount");
+      gr.hist.assign(n, {});
+      std::size_t q = 0;
+      for (std::size_t j = 0; j < n; ++j)
+        for (std::int64_t c = 0; c < count[j]; ++c, ++q) {
+          ContactHistory h;
+          h.partner = partner[q];
+          h.xi = Vec3(sp[3 * q], sp[3 * q + 1], sp[3 * q + 2]);
+          if (!h.xi.allFinite()) throw Error(Status::SPHDEM_ERR_INPUT, ctx + "/contactSpring: non-finite value");
+          gr.hist[j].push_back(h);
+        }
+    }
   }
   if (fl.id.empty() && gr.id.empty() && wl.id.empty()) throw Error(Status::SPHDEM_ERR_INPUT, path + ": the file holds no particles");
   // commit

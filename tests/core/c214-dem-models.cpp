@@ -10,7 +10,9 @@
 //  - DEM sub-stepping: a linear spring-dashpot impact sub-stepped 20 times per step keeps the
 //    closed-form restitution e with 20 times fewer outer steps.
 #include <cmath>
+#include <cstdio>
 #include <random>
+#include <string>
 
 #include "cmocka_cxx.hpp"
 #include "sphdem/solver.hpp"
@@ -234,11 +236,65 @@ static void test_substeps_restitution(void**) {
   assert_true(steps[1] * 10 < steps[0]);
 }
 
+// A pile with friction and rolling resistance continued from a checkpoint (springs and spins in
+// the file) matches the uninterrupted run bitwise.
+static void test_restart_with_friction(void**) {
+  auto setup = [](Solver& s) {
+    grain_box(s, true);
+    auto& p = s.params();
+    p.set_words("constant/domain/periodic", {"x", "y"});
+    p.set_vector("constant/domain/min", Vec3(0, 0, 0));
+    p.set_vector("constant/domain/max", Vec3(6e-3, 6e-3, 0.05));
+    p.set_words("constant/physicsProperties/effects", {"grains", "contacts", "friction", "rollingResistance", "gravity"});
+    p.set_real("constant/physicsProperties/contacts/stiffness", 20.0);
+    p.set_real("constant/physicsProperties/contacts/restitution", 0.4);
+    p.set_real("constant/physicsProperties/contacts/friction/coefficient", 0.5);
+    p.set_real("constant/physicsProperties/contacts/rollingResistance/coefficient", 0.02);
+  };
+  std::vector<double> x, dd, rr;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> U(-0.05, 0.05);
+  for (int k = 0; k < 4; ++k)
+    for (int j = 0; j < 5; ++j)
+      for (int i = 0; i < 5; ++i) {
+        x.insert(x.end(), {(i + 0.5 + U(rng)) * 1.2e-3, (j + 0.5 + U(rng)) * 1.2e-3, (k + 0.6) * 1.1e-3});
+        dd.push_back(kD);
+        rr.push_back(kRho);
+      }
+  const std::size_t n = dd.size();
+  Solver a;
+  setup(a);
+  a.add_grains(n, x.data(), nullptr, dd.data(), rr.data());
+  a.initialize();
+  for (int k = 0; k < 3000; ++k) a.step_once();
+  const std::string file = "c214_restart.h5";
+  a.write(file);
+  for (int k = 0; k < 2000; ++k) a.step_once();
+  Solver b;
+  setup(b);
+  b.read(file);
+  b.initialize();
+  for (int k = 0; k < 2000; ++k) b.step_once();
+  std::remove(file.c_str());
+  std::size_t springs = 0;
+  for (const auto& h : a.grains().hist) springs += h.size();
+  const auto& ga = a.grains();
+  const auto& gb = b.grains();
+  assert_int_equal(ga.size(), gb.size());
+  for (std::size_t j = 0; j < ga.size(); ++j) {
+    assert_true(ga.id[j] == gb.id[j]);
+    assert_true(ga.x[j] == gb.x[j]);
+    assert_true(ga.w[j] == gb.w[j]);
+  }
+  std::printf("pile of %zu grains with %zu tangential springs: restart bitwise equal after 2000 more steps\n", n, springs);
+  assert_true(springs > n);  // a pile: several contacts per grain
+}
+
 int main() {
   const CMUnitTest tests[] = {
       cmocka_unit_test(test_hertz_elastic_impact), cmocka_unit_test(test_sliding_to_rolling),
       cmocka_unit_test(test_rolling_resistance),   cmocka_unit_test(test_momentum_with_friction),
-      cmocka_unit_test(test_substeps_restitution),
+      cmocka_unit_test(test_substeps_restitution), cmocka_unit_test(test_restart_with_friction),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -29,10 +29,13 @@ namespace {
 struct Setup {
   double d = 1e-4, rho_p = 2500, rho_f = 1000, mu = 8.9e-4;
   bool implicit_drag = false;
+  double c_added = 0;  // addedMass coefficient (0: the effect is off)
   double V() const { return M_PI * d * d * d / 6; }
   double m() const { return rho_p * V(); }
   double u_t() const { return (rho_p - rho_f) * g * d * d / (18 * mu); }
   double t_d() const { return rho_p * d * d / (18 * mu); }
+  // Stokes relaxation with the added mass: (m + C_a rho_f V) dv/dt = buoyant weight - 3 pi mu d v
+  double t_d_eff() const { return (rho_p + c_added * rho_f) * d * d / (18 * mu); }
   static constexpr double g = 9.81;
 };
 const double g = 9.81, t_rel = 2e-3;
@@ -47,7 +50,7 @@ double difelice_force(const Setup& S, double us) {  // force for slip us (eps = 
 
 // reference v(t) for the drag law (grain released from rest, fluid at rest)
 std::function<double(double)> reference(const Setup& S, bool difelice) {
-  if (!difelice) return [S](double t) { return -S.u_t() * (1 - std::exp(-t / S.t_d())); };
+  if (!difelice) return [S](double t) { return -S.u_t() * (1 - std::exp(-t / S.t_d_eff())); };
   // RK4 of m dv/dt = -(m - rho_f V) g + f(-v), tabulated
   auto rhs = [S](double v) { return (-(S.m() - S.rho_f * S.V()) * g + difelice_force(S, -v)) / S.m(); };
   const double h = S.t_d() / 2000;
@@ -90,8 +93,11 @@ Result run(int NX, bool two_way, bool difelice, double t_end_td, const char* csv
   c.nu = S.mu / S.rho_f;
   const double d = S.d, rho_p = S.rho_p, t_d = S.t_d();
   sphdem_solver* s = scenes::column_solver(
-      c, two_way ? "(fluid viscosity gravity walls damping grains coupling drag twoWay)"
-                 : "(fluid viscosity gravity walls damping grains coupling drag)");
+      c, S.c_added > 0 ? (two_way ? "(fluid viscosity gravity walls damping grains coupling drag addedMass twoWay)"
+                                  : "(fluid viscosity gravity walls damping grains coupling drag addedMass)")
+         : two_way ? "(fluid viscosity gravity walls damping grains coupling drag twoWay)"
+                   : "(fluid viscosity gravity walls damping grains coupling drag)");
+  if (S.c_added > 0) SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/physicsProperties/addedMass/coefficient", S.c_added));
   SPHDEM_CHECK(s, sphdem_param_set_word(s, "constant/physicsProperties/drag/model", difelice ? "diFelice" : "stokes"));
   SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/grainProperties/releaseTime", t_rel));
   SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/physicsProperties/damping/timeScale", 5e-4));
@@ -129,9 +135,10 @@ Result run(int NX, bool two_way, bool difelice, double t_end_td, const char* csv
     if (csv) out << tt << "," << v[2] << "," << ve << "," << uf[2] << "\n";
   }
   r.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  std::printf("SPS h/d=%.1f %-7s %-8s%s: max |v - v_theory|/u_t before t_d %.4f, after t_d %.4f; relative to the "
+  std::printf("SPS h/d=%.1f %-7s %-8s%s%s: max |v - v_theory|/u_t before t_d %.4f, after t_d %.4f; relative to the "
               "fluid %.4f; v_end/u_t %.4f (u_t = %.4e m/s); %lld steps, %.2f s\n",
               1.5 * c.L / NX / d, two_way ? "two-way" : "one-way", difelice ? "diFelice" : "stokes", S.implicit_drag ? " implicit" : "",
+              S.c_added > 0 ? " added mass" : "",
               r.before, r.after, r.slip_after, -r.v_end / ut, ut, r.steps, r.wall);
   sphdem_destroy(&s);
   return r;
@@ -172,6 +179,25 @@ static void test_implicit_drag_glycerol(void**) {
   assert_true(double(ex.steps) / im.steps > 2.5);  // several times the explicit drag limit
 }
 
+// Added mass (physics.md §6): with C_a = 0.5 the early curve follows the relaxation time
+// (rho_p + rho_f/2) d^2/(18 mu), 1.2 t_d in water, within 1 % of u_t over the whole run; the curve
+// without added mass is far from it (the effect is resolved, not lost in the error).
+static void test_hd6_stokes_added_mass(void**) {
+  Setup am = water;
+  am.c_added = 0.5;
+  const Result r = run(10, true, false, 8, nullptr, am);
+  assert_true(r.before < 0.01);
+  assert_true(r.after < 0.01);
+  // the same run against the curve without added mass
+  Setup plain = water;
+  const auto with = reference(am, false), without = reference(plain, false);
+  double gap = 0;
+  for (double t = 0; t < 8 * am.t_d(); t += am.t_d() / 100) gap = std::max(gap, std::abs(with(t) - without(t)) / am.u_t());
+  std::printf("added mass: the curves with and without it differ by up to %.4f u_t; the run follows the one with it "
+              "within %.4f u_t\n", gap, std::max(r.before, r.after));
+  assert_true(gap > 3 * std::max(r.before, r.after));
+}
+
 int main(int argc, char** argv) {
   if (argc > 1) {  // validation-script mode
     const int NX = std::atoi(argv[1]);
@@ -187,7 +213,7 @@ int main(int argc, char** argv) {
       cmocka_unit_test(test_hd6_stokes_one_way),   cmocka_unit_test(test_hd6_stokes_two_way),
       cmocka_unit_test(test_hd6_difelice_one_way), cmocka_unit_test(test_hd6_difelice_two_way),
       cmocka_unit_test(test_hd3_stokes_one_way),   cmocka_unit_test(test_hd3_stokes_two_way),
-      cmocka_unit_test(test_implicit_drag_glycerol),
+      cmocka_unit_test(test_implicit_drag_glycerol), cmocka_unit_test(test_hd6_stokes_added_mass),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
