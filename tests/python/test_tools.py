@@ -331,6 +331,44 @@ def test_plot_writes_figures(sed_case, compare_case):
         assert Path(p).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def rt_point(case, n, alpha):
+    """A Rayleigh-Taylor sweep point: the lowest grain descends as c - a e^{nt} - U t; alpha_art
+    in the effects list when alpha > 0."""
+    write_constant(case, release=0.0)
+    effects = "(fluid viscosity artificialViscosity gravity grains)" if alpha else "(fluid viscosity gravity grains)"
+    extra = f"artificialViscosity {{ alpha {alpha}; }}\n" if alpha else ""
+    write_dict(case, "constant/physicsProperties", f"effects {effects};\n{extra}")
+    write_dict(case, "system/controlDict", "functions { rt { type rayleighTaylor; windowStart 0; } }\n")
+    for t in np.arange(0.0, 0.1501, 0.005):
+        z_low = 3e-3 - 2e-6 * math.exp(n * t) - 1e-3 * t
+        g = grains([0, 1], [[0.001, 0.001, z_low], [0.002, 0.002, 0.004]], [[0, 0, 0], [0, 0, 0]])
+        write_particles(case / f"{t:g}" / "particles.h5", t, {"grains": g})
+
+
+@pytest.mark.parametrize("n_slow, verdict", [(20.0, 0), (40.0, 2)])
+def test_rayleigh_taylor_sweep_figure(tmp_path, n_slow, verdict):
+    """Figure 3: one curve per alpha_art; PASS when alpha = 0 grows inside the band and the
+    alpha = 0.1 run grows slower, exit 2 when the alpha = 0.1 run grows faster."""
+    case = tmp_path / "rt"
+    write_constant(case)
+    write_dict(case, "system/controlDict", "functions {}\n")
+    rt_point(case / "sweep" / "alpha0", N_RT, 0)
+    rt_point(case / "sweep" / "alpha0.1", n_slow, 0.1)
+    for sub in ("alpha0", "alpha0.1"):
+        r = run("sphdemPost", "-case", case / "sweep" / sub, "-noCheck")
+        assert r.returncode == 0, r.stderr
+    r = run("sphdemPlot", "-case", case, "-sweep", "sweep")
+    assert r.returncode == verdict, r.stdout + r.stderr
+    assert "alpha = 0: n = 35 1/s" in r.stdout and "PASS (inside the band)" in r.stdout
+    assert ("PASS (slower" if verdict == 0 else "FAIL (slower") in r.stdout
+    rows = (case / "rayleighTaylorSweep.csv").read_text().split()
+    assert rows[0].split(",")[:2] == ["alpha", "n"] and rows[0].split(",")[-1] == "case"
+    alpha, n = zip(*[(float(r.split(",")[0]), float(r.split(",")[1])) for r in rows[1:]])
+    assert alpha == (0.0, 0.1)
+    assert n[0] == pytest.approx(N_RT, rel=1e-5) and n[1] == pytest.approx(n_slow, rel=1e-5)
+    assert (case / "rayleighTaylorSweep.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
 # ---- sphdemToVTK ---------------------------------------------------------------------------------
 
 def test_vtk_files_are_readable(sed_case):
