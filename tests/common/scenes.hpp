@@ -74,6 +74,15 @@ inline std::vector<double> field(sphdem_solver* s, int phase, const char* name) 
   return v;
 }
 
+// Total fluid momentum along an axis, sum m_a v_a (kg m/s)
+inline double fluid_momentum(sphdem_solver* s, int axis) {
+  const auto v = field(s, SPHDEM_PHASE_FLUID, "velocity");
+  const auto m = field(s, SPHDEM_PHASE_FLUID, "mass");
+  double P = 0;
+  for (std::size_t a = 0; a < m.size(); ++a) P += m[a] * v[3 * a + axis];
+  return P;
+}
+
 inline double info(sphdem_solver* s, const char* key) {
   double v = 0;
   int64_t n = 0;

@@ -22,17 +22,7 @@ static void run(bool gravity, const char* drag, const char* hc_model) {
   p.set_real("constant/physicsProperties/contacts/stiffness", 1e-2);
   p.set_real("constant/physicsProperties/contacts/restitution", 0.6);
   // 60 grains with random positions (some overlapping, some straddling the periodic faces)
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<double> U(0.0, 1.0);
-  std::vector<double> x, v, d, r;
-  for (int j = 0; j < 60; ++j) {
-    x.insert(x.end(), {1e-2 * U(rng), 1e-2 * U(rng), 1e-2 * U(rng)});
-    v.insert(v.end(), {0.05 * (U(rng) - 0.5), 0.05 * (U(rng) - 0.5), 0.05 * (U(rng) - 0.5)});
-    d.push_back(2e-4 + 2e-4 * U(rng));
-    r.push_back(2500);
-  }
-  x[0] = 1e-2 - 1e-5;  // on the periodic face
-  s.add_grains(60, x.data(), v.data(), d.data(), r.data());
+  testscene::random_grains(s, 60, 3);
   s.initialize();
   double M = 0, scale = 0;
   for (std::size_t i = 0; i < s.fluid().size(); ++i) M += s.fluid().m[i];

@@ -75,16 +75,7 @@ static void test_momentum_lift_added_mass(void**) {
   p.set_real("constant/physicsProperties/contacts/stiffness", 1e-2);
   p.set_real("constant/physicsProperties/contacts/restitution", 0.6);
   p.set_real("constant/physicsProperties/contacts/friction/coefficient", 0.3);
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<double> U(0.0, 1.0);
-  std::vector<double> x, v, d, r;
-  for (int j = 0; j < 60; ++j) {
-    x.insert(x.end(), {1e-2 * U(rng), 1e-2 * U(rng), 1e-2 * U(rng)});
-    v.insert(v.end(), {0.05 * (U(rng) - 0.5), 0.05 * (U(rng) - 0.5), 0.05 * (U(rng) - 0.5)});
-    d.push_back(2e-4 + 2e-4 * U(rng));
-    r.push_back(2500);
-  }
-  s.add_grains(60, x.data(), v.data(), d.data(), r.data());
+  testscene::random_grains(s, 60, 3);
   s.initialize();
   double M = 0, scale = 0;
   for (std::size_t i = 0; i < s.fluid().size(); ++i) M += s.fluid().m[i];

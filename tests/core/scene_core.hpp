@@ -30,4 +30,19 @@ inline void periodic_fluid(Solver& s, int N, double amp_v, unsigned seed, double
       }
   s.add_fluid(m.size(), x.data(), v.data(), m.data(), nullptr);
 }
+// n grains at random in the 1 cm periodic box (some overlapping, some on the periodic faces),
+// diameters 0.2 ... 0.4 mm, random velocities up to 0.025 m/s, rho_p = 2500
+inline void random_grains(Solver& s, int n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  std::vector<double> x, v, d, r;
+  for (int j = 0; j < n; ++j) {
+    x.insert(x.end(), {1e-2 * U(rng), 1e-2 * U(rng), 1e-2 * U(rng)});
+    v.insert(v.end(), {0.05 * (U(rng) - 0.5), 0.05 * (U(rng) - 0.5), 0.05 * (U(rng) - 0.5)});
+    d.push_back(2e-4 + 2e-4 * U(rng));
+    r.push_back(2500);
+  }
+  x[0] = 1e-2 - 1e-5;  // on the periodic face
+  s.add_grains(n, x.data(), v.data(), d.data(), r.data());
+}
 }  // namespace testscene

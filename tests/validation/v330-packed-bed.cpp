@@ -88,14 +88,9 @@ double run(const Point& pt) {
   SPHDEM_CHECK(sv, sphdem_param_set_real(sv, "constant/physicsProperties/coupling/nominalPorosity", pt.eps));
   SPHDEM_CHECK(sv, sphdem_param_set_bool(sv, "constant/physicsProperties/coupling/scaleInitialDensity", 1));
   SPHDEM_CHECK(sv, sphdem_param_set_real(sv, "constant/grainProperties/releaseTime", 1e30));  // a fixed bed
-  std::vector<double> x, m;
-  for (int k = 0; k < nf; ++k)
-    for (int j = 0; j < nf; ++j)
-      for (int i = 0; i < nf; ++i) {
-        x.insert(x.end(), {(i + 0.5) * D, (j + 0.5) * D, (k + 0.5) * D});
-        m.push_back(rho_f * D * D * D);
-      }
-  SPHDEM_CHECK(sv, sphdem_fluid_add(sv, (int64_t)m.size(), x.data(), nullptr, m.data(), nullptr, nullptr));
+  const double flo[3] = {0, 0, 0}, fhi[3] = {L, L, L};
+  const scenes::Lattice fl = scenes::fluid_box(flo, fhi, D, rho_f, 1.0, false);  // intrinsic density
+  SPHDEM_CHECK(sv, sphdem_fluid_add(sv, (int64_t)fl.m.size(), fl.x.data(), nullptr, fl.m.data(), nullptr, nullptr));
   std::vector<double> xg, dg, rg;
   for (int k = 0; k < n; ++k)
     for (int j = 0; j < n; ++j)
@@ -116,11 +111,7 @@ double run(const Point& pt) {
     SPHDEM_CHECK(sv, sphdem_time(sv, &t));
     ++steps;
     if (t < 0.75 * t_end) continue;
-    const auto v = scenes::field(sv, SPHDEM_PHASE_FLUID, "velocity");
-    const auto mm = scenes::field(sv, SPHDEM_PHASE_FLUID, "mass");
-    double P = 0;
-    for (std::size_t a = 0; a < mm.size(); ++a) P += mm[a] * v[3 * a];
-    const double U = P / (rho_f * L * L * L);
+    const double U = scenes::fluid_momentum(sv, 0) / (rho_f * L * L * L);
     Usum += U;
     Umin = std::min(Umin, U);
     Umax = std::max(Umax, U);

@@ -55,14 +55,9 @@ Result run(double eps) {
   SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/physicsProperties/contacts/restitution", 0.5));
   SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/physicsProperties/coupling/nominalPorosity", eps));
   SPHDEM_CHECK(s, sphdem_param_set_bool(s, "constant/physicsProperties/coupling/scaleInitialDensity", 1));
-  std::vector<double> x, m;
-  for (int k = 0; k < nf; ++k)
-    for (int j = 0; j < nf; ++j)
-      for (int i = 0; i < nf; ++i) {
-        x.insert(x.end(), {(i + 0.5) * D, (j + 0.5) * D, (k + 0.5) * D});
-        m.push_back(rho_f * D * D * D);
-      }
-  SPHDEM_CHECK(s, sphdem_fluid_add(s, (int64_t)m.size(), x.data(), nullptr, m.data(), nullptr, nullptr));
+  const double flo[3] = {0, 0, 0}, fhi[3] = {L, L, L};
+  const scenes::Lattice fl = scenes::fluid_box(flo, fhi, D, rho_f, 1.0, false);  // intrinsic density
+  SPHDEM_CHECK(s, sphdem_fluid_add(s, (int64_t)fl.m.size(), fl.x.data(), nullptr, fl.m.data(), nullptr, nullptr));
   // grains at random positions without overlap (random sequential addition on a cell list)
   std::mt19937 rng(17);
   std::uniform_real_distribution<double> U(0.0, L);
@@ -121,11 +116,9 @@ Result run(double eps) {
     ++steps;
     if (t < 6 * td) continue;
     const auto vg = scenes::field(s, SPHDEM_PHASE_GRAIN, "velocity");
-    const auto vf = scenes::field(s, SPHDEM_PHASE_FLUID, "velocity");
-    const auto mm = scenes::field(s, SPHDEM_PHASE_FLUID, "mass");
-    double vp = 0, P = 0;
+    double vp = 0;
     for (int j = 0; j < N; ++j) vp += vg[3 * j + 2] / N;
-    for (std::size_t a = 0; a < mm.size(); ++a) P += mm[a] * vf[3 * a + 2];
+    const double P = scenes::fluid_momentum(s, 2);
     const double j_flux = P / (rho_f * Vbox) + N * Vp / Vbox * vp;  // volume flux of the mixture
     acc += vp - j_flux;
     ++samples;
