@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -72,6 +73,42 @@ inline std::vector<double> field(sphdem_solver* s, int phase, const char* name) 
   std::vector<double> v(n);
   SPHDEM_CHECK(s, sphdem_field_copy(s, phase, name, v.data(), n, &n));
   return v;
+}
+
+// N sphere centres of diameter d at random in the periodic cube [0, L)^3, none closer than 1.05 d
+// (random sequential addition on a cell list; seeded, so reproducible)
+inline std::vector<double> random_spheres(int N, double d, double L, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> U(0.0, L);
+  std::vector<double> xg;
+  const int nc = std::max(1, static_cast<int>(L / (1.05 * d)));
+  std::vector<std::vector<int>> cell(static_cast<std::size_t>(nc) * nc * nc);
+  auto cidx = [&](double a) { return std::min(nc - 1, static_cast<int>(a / L * nc)); };
+  auto wrap = [nc](int i) { return (i + nc) % nc; };
+  while (static_cast<int>(xg.size() / 3) < N) {
+    const double p[3] = {U(rng), U(rng), U(rng)};
+    bool ok = true;
+    const int ci = cidx(p[0]), cj = cidx(p[1]), ck = cidx(p[2]);
+    for (int a = -1; a <= 1 && ok; ++a)
+      for (int b = -1; b <= 1 && ok; ++b)
+        for (int c = -1; c <= 1 && ok; ++c)
+          for (int q : cell[wrap(ci + a) + nc * (wrap(cj + b) + nc * wrap(ck + c))]) {
+            double r2 = 0;
+            for (int ax = 0; ax < 3; ++ax) {
+              double dx = p[ax] - xg[3 * q + ax];
+              dx -= L * std::round(dx / L);
+              r2 += dx * dx;
+            }
+            if (r2 < 1.05 * 1.05 * d * d) {
+              ok = false;
+              break;
+            }
+          }
+    if (!ok) continue;
+    cell[ci + nc * (cj + nc * ck)].push_back(static_cast<int>(xg.size() / 3));
+    xg.insert(xg.end(), p, p + 3);
+  }
+  return xg;
 }
 
 // Total fluid momentum along an axis, sum m_a v_a (kg m/s)

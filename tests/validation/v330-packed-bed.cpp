@@ -9,7 +9,9 @@
 // with the closed forms, written here from the publications, independently of the solver:
 // Ergun at eps = 0.6 in the viscous regime (Re = 1) and where the inertial term is a third of the
 // drop (Re = 20); Wen & Yu (1966) at eps = 0.9; Beetstra et al. (2007) at eps = 0.6.
-// The porosity is the bed's nominal one (grains on a cubic lattice filling the box exactly).
+// The porosity is the bed's nominal one (grains on a cubic lattice filling the box exactly). On the
+// lattice the flow is uniform and the check is of the closure and the coupling; a random bed at
+// eps = 0.7 (random sequential addition) adds the packing's porosity fluctuations.
 //
 // Usage: v330-packed-bed             the test
 #include <cmath>
@@ -60,6 +62,7 @@ struct Point {
   const char* law;
   double eps, U_target;
   std::function<double(double, double)> drive;
+  bool random = false;  // a random bed instead of the cubic lattice
 };
 
 double run(const Point& pt) {
@@ -91,14 +94,15 @@ double run(const Point& pt) {
   const double flo[3] = {0, 0, 0}, fhi[3] = {L, L, L};
   const scenes::Lattice fl = scenes::fluid_box(flo, fhi, D, rho_f, 1.0, false);  // intrinsic density
   SPHDEM_CHECK(sv, sphdem_fluid_add(sv, (int64_t)fl.m.size(), fl.x.data(), nullptr, fl.m.data(), nullptr, nullptr));
-  std::vector<double> xg, dg, rg;
-  for (int k = 0; k < n; ++k)
-    for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i) {
-        xg.insert(xg.end(), {(i + 0.25) * s, (j + 0.25) * s, (k + 0.25) * s});
-        dg.push_back(d);
-        rg.push_back(rho_p);
-      }
+  std::vector<double> xg;
+  if (pt.random) {
+    xg = scenes::random_spheres(n * n * n, d, L, 23);
+  } else {
+    for (int k = 0; k < n; ++k)
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) xg.insert(xg.end(), {(i + 0.25) * s, (j + 0.25) * s, (k + 0.25) * s});
+  }
+  const std::vector<double> dg(n * n * n, d), rg(n * n * n, rho_p);
   SPHDEM_CHECK(sv, sphdem_grains_add(sv, (int64_t)dg.size(), xg.data(), nullptr, dg.data(), rg.data(), nullptr));
   SPHDEM_CHECK(sv, sphdem_initialize(sv));
   // the flow settles in a few rho_f eps / beta; run 40 of them, measure over the last quarter
@@ -122,9 +126,9 @@ double run(const Point& pt) {
   for (double e : eps_g) eps_mean += e / eps_g.size();
   sphdem_destroy(&sv);
   const double U = Usum / samples, err = U / U_th - 1;
-  std::printf("packed bed, %-10s eps = %.2f (grains see %.4f), Re = %.3g: U = %.5e m/s, closed form %.5e m/s, "
+  std::printf("packed bed, %-10s %s eps = %.2f (grains see %.4f), Re = %.3g: U = %.5e m/s, closed form %.5e m/s, "
               "error %+.3f %% (U over the last quarter %.5e .. %.5e); %d^3 grains, %d^3 fluid, %lld steps\n",
-              pt.law, pt.eps, eps_mean, rho_f * d * U_th / mu, U, U_th, 100 * err, Umin, Umax, n, nf, steps);
+              pt.law, pt.random ? "random " : "lattice", pt.eps, eps_mean, rho_f * d * U_th / mu, U, U_th, 100 * err, Umin, Umax, n, nf, steps);
   return err;
 }
 }  // namespace
@@ -132,10 +136,16 @@ double run(const Point& pt) {
 static void test_ergun_viscous(void**) { assert_true(std::abs(run({"ergunWenYu", 0.6, 0.01, ergun_drive})) < 0.02); }
 static void test_ergun_inertial(void**) { assert_true(std::abs(run({"ergunWenYu", 0.6, 0.2, ergun_drive})) < 0.02); }
 static void test_wen_yu(void**) { assert_true(std::abs(run({"ergunWenYu", 0.9, 0.05, wen_yu_drive})) < 0.02); }
+// A random bed (random sequential addition): the porosity field now fluctuates from place to
+// place, so the flow finds the looser paths; the bed's mean still has to give Ergun's drop.
+static void test_ergun_random_bed(void**) {
+  assert_true(std::abs(run({"ergunWenYu", 0.7, 0.01, ergun_drive, true})) < 0.05);
+}
 static void test_beetstra(void**) { assert_true(std::abs(run({"beetstra", 0.6, 0.05, beetstra_drive})) < 0.02); }
 
 int main() {
   const CMUnitTest tests[] = {cmocka_unit_test(test_ergun_viscous), cmocka_unit_test(test_ergun_inertial),
-                              cmocka_unit_test(test_wen_yu), cmocka_unit_test(test_beetstra)};
+                              cmocka_unit_test(test_wen_yu), cmocka_unit_test(test_beetstra),
+                              cmocka_unit_test(test_ergun_random_bed)};
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -58,33 +58,8 @@ Result run(double eps) {
   const double flo[3] = {0, 0, 0}, fhi[3] = {L, L, L};
   const scenes::Lattice fl = scenes::fluid_box(flo, fhi, D, rho_f, 1.0, false);  // intrinsic density
   SPHDEM_CHECK(s, sphdem_fluid_add(s, (int64_t)fl.m.size(), fl.x.data(), nullptr, fl.m.data(), nullptr, nullptr));
-  // grains at random positions without overlap (random sequential addition on a cell list)
-  std::mt19937 rng(17);
-  std::uniform_real_distribution<double> U(0.0, L);
-  std::vector<double> xg;
-  const int nc = static_cast<int>(L / d);
-  std::vector<std::vector<int>> cell(nc * nc * nc);
-  auto cidx = [&](double a) { return std::min(nc - 1, static_cast<int>(a / L * nc)); };
-  while (static_cast<int>(xg.size() / 3) < N) {
-    const double p[3] = {U(rng), U(rng), U(rng)};
-    bool ok = true;
-    const int ci = cidx(p[0]), cj = cidx(p[1]), ck = cidx(p[2]);
-    for (int a = -1; a <= 1 && ok; ++a)
-      for (int b = -1; b <= 1 && ok; ++b)
-        for (int c = -1; c <= 1 && ok; ++c)
-          for (int q : cell[((ci + a + nc) % nc) + nc * (((cj + b + nc) % nc) + nc * ((ck + c + nc) % nc))]) {
-            double r2 = 0;
-            for (int ax = 0; ax < 3; ++ax) {
-              double dx = p[ax] - xg[3 * q + ax];
-              dx -= L * std::round(dx / L);
-              r2 += dx * dx;
-            }
-            if (r2 < 1.05 * 1.05 * d * d) { ok = false; break; }
-          }
-    if (!ok) continue;
-    cell[ci + nc * (cj + nc * ck)].push_back(static_cast<int>(xg.size() / 3));
-    xg.insert(xg.end(), p, p + 3);
-  }
+  // grains at random positions without overlap
+  const std::vector<double> xg = scenes::random_spheres(N, d, L, 17);
   std::vector<double> dg(N, d), rg(N, rho_p);
   SPHDEM_CHECK(s, sphdem_grains_add(s, N, xg.data(), nullptr, dg.data(), rg.data(), nullptr));
   SPHDEM_CHECK(s, sphdem_initialize(s));

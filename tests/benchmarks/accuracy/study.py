@@ -9,7 +9,8 @@ sphdemDictionary, then sphdemSeed -> sphdemRun -> sphdemPost -noCheck, each with
 log.<tool> there. Recorded per point: the error against theory from the function object's
 summary.json (sedimentation: errorAfter = max |v - v_theory|/u_t after t_d; porousBlock: the
 relative error of the block's mean velocity), the wall time of sphdemRun (time.perf_counter
-around the process), the number of steps from log.sphdemRun and the OpenMP thread count.
+around the process) and its CPU time (user + system), the number of steps from log.sphdemRun
+and the OpenMP thread count.
 
 The point's parameters, as dictionary entries:
   h/d       system/seedDict fluid/spacing = (h/d) d / hFactor (d from constant/grainProperties,
@@ -39,6 +40,7 @@ import math
 import os
 import platform
 import re
+import resource
 import shutil
 import subprocess
 import sys
@@ -59,7 +61,7 @@ CASES = {
 BASELINE = dict(safety=1.0, coupling="twoWay", drag="explicit", kernel="wendlandC2")
 
 CSV_COLUMNS = ["case", "h_over_d", "safety", "coupling", "drag", "kernel", "error", "wall_s",
-               "steps", "threads", "status", "workdir", "error_signed", "note"]
+               "steps", "threads", "status", "workdir", "error_signed", "cpu_s", "note"]
 
 DEFAULT_WORK = Path("/tmp/sphdem-accuracy")
 QUICK_WORK = Path("/tmp/sphdem-accuracy-quick")
@@ -211,17 +213,21 @@ class Runner:
                   append=True)
 
     def tool(self, case, exe, name, args=(), log_name=None, append=False):
-        """Run a tool on the case with its output in log.<name>; the wall time in seconds.
+        """Run a tool on the case with its output in log.<name>; (wall time, CPU time) in
+        seconds, the CPU time being user + system of the process and its threads.
         ToolFailed on a non-zero exit status."""
         log = Path(case) / (log_name or f"log.{name}")
         with open(log, "a" if append else "w") as out:
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
             start = time.perf_counter()
             code = subprocess.run([exe, "-case", str(case), *args], stdout=out,
                                   stderr=subprocess.STDOUT, env=self.env).returncode
             wall = time.perf_counter() - start
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
         if code != 0:
             raise ToolFailed(name, code, log)
-        return wall
+        cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+        return wall, cpu
 
     def skip_reason(self, point):
         """Why the solver would refuse the point (None if it would not)."""
@@ -266,7 +272,7 @@ class Runner:
         row = dict(case=point.case_dir, h_over_d=point.h_over_d, safety=point.safety,
                    coupling=point.coupling, drag=point.drag, kernel=point.kernel, error="",
                    wall_s="", steps="", threads=self.threads, status="", workdir=str(case),
-                   error_signed="", note="")
+                   error_signed="", cpu_s="", note="")
         reason = self.skip_reason(point)
         if reason:
             row.update(status="skipped", workdir="", note=reason)
@@ -274,7 +280,7 @@ class Runner:
         try:
             self.prepare(point, case)
             self.tool(case, self.tools.seed, "sphdemSeed")
-            row["wall_s"] = self.tool(case, self.tools.run, "sphdemRun")
+            row["wall_s"], row["cpu_s"] = self.tool(case, self.tools.run, "sphdemRun")
             row["steps"] = count_steps(case / "log.sphdemRun")
             self.tool(case, self.tools.post, "sphdemPost", ["-noCheck"])
         except StudyError as err:
@@ -359,7 +365,7 @@ def read_csv(path):
     rows = []
     with open(path, newline="") as f:
         for r in csv.DictReader(f):
-            for k in ("h_over_d", "safety", "error", "wall_s", "error_signed"):
+            for k in ("h_over_d", "safety", "error", "wall_s", "error_signed", "cpu_s"):
                 r[k] = float(r[k]) if r.get(k) not in (None, "") else ""
             for k in ("steps", "threads"):
                 r[k] = int(r[k]) if r.get(k) not in (None, "") else ""
@@ -415,20 +421,24 @@ def table(rows):
     on_front = {id(r) for key in CASES for r in pareto_front(measured(rows, key))}
     head = (f"{'case':<6} {'h/d':>4} {'safety':>6} {'coupling':<8} {'drag':<12} "
             f"{'kernel':<11} {'error':>8} {'signed':>8} {'wall s':>8} {'steps':>6} {'thr':>3}"
-            f"  status")
+            f" {'cpu':>4}  status")
     lines = [head, "-" * len(head)]
     for r in rows:
         err = f"{100 * r['error']:.3g} %" if r["error"] != "" else "-"
         signed = f"{100 * r['error_signed']:+.3g} %" if r["error_signed"] != "" else ""
         wall = f"{r['wall_s']:.1f}" if r["wall_s"] != "" else "-"
         mark = "*" if id(r) in on_front else " "
+        use = (f"{r['cpu_s'] / (r['wall_s'] * r['threads']):.2f}"
+               if r["cpu_s"] != "" and r["wall_s"] and r["threads"] else "")
         status = r["status"] + (f" ({r['note']})" if r["status"] != "ok" and r["note"] else "")
         lines.append(f"{case_key(r):<6} {float(r['h_over_d']):>4g} {float(r['safety']):>6g} "
                      f"{r['coupling']:<8} {r['drag']:<12} {r['kernel']:<11} {err:>8} "
                      f"{signed:>8} {wall:>8} {str(r['steps']):>6} {str(r['threads']):>3}"
-                     f" {mark}{status}")
+                     f" {use:>4} {mark}{status}")
     lines.append("(* = on the Pareto front of its case: no other point is both faster and more "
-                 "accurate; signed = too fast (+) / too slow (-), porous block only)")
+                 "accurate; signed = too fast (+) / too slow (-), porous block only; cpu = "
+                 "CPU time / (wall time x threads) of sphdemRun, well below 1 when the cores "
+                 "were shared)")
     for key in CASES:
         ok = measured(rows, key)
         if not ok:
@@ -641,7 +651,8 @@ def main(argv=None):
     rows = []
     t0 = time.perf_counter()
     for i, point in enumerate(points, 1):
-        print(f"[{i}/{len(points)}] {point.id} ...", end=" ", flush=True)
+        clock = datetime.datetime.now(datetime.timezone.utc).strftime("%H:%M:%S")
+        print(f"[{i}/{len(points)} {clock}] {point.id} ...", end=" ", flush=True)
         row = runner.run(point)
         rows.append(row)
         if row["status"] == "ok":
