@@ -59,7 +59,9 @@ sphdem_solver* make(const Case& c) {
         const std::string k = kv.substr(0, eq), v = kv.substr(eq + 1);
         char* end = nullptr;
         const double x = std::strtod(v.c_str(), &end);
-        if (end && *end == '\0') SPHDEM_CHECK(s, sphdem_param_set_real(s, k.c_str(), x));
+        const bool integral = v.find_first_of(".eE") == std::string::npos;
+        if (end && *end == '\0' && integral && sphdem_param_set_int(s, k.c_str(), std::atoll(v.c_str())) == SPHDEM_OK) {
+        } else if (end && *end == '\0') SPHDEM_CHECK(s, sphdem_param_set_real(s, k.c_str(), x));
         else SPHDEM_CHECK(s, sphdem_param_set_word(s, k.c_str(), v.c_str()));
       }
       if (q == std::string::npos) break;
@@ -115,7 +117,8 @@ Stats run(sphdem_solver* s, double t_end, const char* name, Stats st = Stats(), 
     st.dt_min = std::min(st.dt_min, dt);
     st.ke_max = std::max(st.ke_max, scenes::info(s, "kineticEnergy/fluid") + scenes::info(s, "kineticEnergy/grains"));
     static const bool verbose = std::getenv("SPHDEM_VERBOSE") != nullptr;
-    if (verbose && (++st.steps % 100 == 0)) {
+    ++st.steps;
+    if (verbose && st.steps % 100 == 0) {
       const auto rho = scenes::field(s, SPHDEM_PHASE_FLUID, "density");
       const auto eps = scenes::field(s, SPHDEM_PHASE_FLUID, "porosity");
       const auto v = scenes::field(s, SPHDEM_PHASE_FLUID, "velocity");
@@ -231,6 +234,48 @@ static void test_dense_bed_settles(void**) {
   check(s, st, e, "dense bed");
 }
 
+// DEM sub-stepping (physics.md §6): the bed of the test above with contacts 25 times stiffer. The
+// contact limit t_c/50 holds the coupled run to dt ~ 3 us, 7 times below the fluid's Courant
+// limit; with 8 DEM sub-steps per fluid step the fluid keeps its own step. Over the first 12 ms
+// (the bed falling and packing onto the floor) the sub-stepped run must follow the one at the
+// contact limit: the same mean descent of the grains, with several times fewer fluid steps.
+static void test_stiff_bed_substeps(void**) {
+  if (not_selected("substeps")) return;
+  double drop[2], ke[2];
+  long long steps[2];
+  for (int run_i = 0; run_i < 2; ++run_i) {
+    Case c;
+    c.L = 0.002;
+    c.NX = 5;
+    c.t_end = 0.012;
+    sphdem_solver* s = make(c);
+    SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/physicsProperties/contacts/stiffness", 0.25));
+    SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/physicsProperties/contacts/restitution", 0.3));
+    if (run_i == 1) SPHDEM_CHECK(s, sphdem_param_set_int(s, "system/sphSchemes/timeStep/demSubSteps", 8));
+    const double d = 1e-4, lo[3] = {0, 0, 0.00016}, hi[3] = {c.L, c.L, 0.00066};
+    add_block(s, lo, hi, 0.5, d, 0, c.L);
+    const double e = potential_energy_bound(s);
+    auto mean_z = [&]() {
+      const auto x = scenes::field(s, SPHDEM_PHASE_GRAIN, "position");
+      double z = 0;
+      for (std::size_t i = 0; i < x.size() / 3; ++i) z += x[3 * i + 2];
+      return z / (x.size() / 3);
+    };
+    SPHDEM_CHECK(s, sphdem_initialize(s));
+    const double z0 = mean_z();
+    const Stats st = run(s, c.t_end, run_i ? "stiff bed, 8 sub-steps" : "stiff bed", Stats(), false);
+    drop[run_i] = z0 - mean_z();
+    ke[run_i] = scenes::info(s, "kineticEnergy/grains");
+    steps[run_i] = st.steps;
+    check(s, st, e, run_i ? "stiff bed, 8 sub-steps" : "stiff bed");
+  }
+  std::printf("stiff bed (k = 0.25 N/m) over 12 ms: mean descent %.4e m in %lld steps at the contact limit, %.4e m "
+              "(%+.3f %%) in %lld fluid steps with 8 DEM sub-steps; grain kinetic energy %.3e / %.3e J\n",
+              drop[0], steps[0], drop[1], 100 * (drop[1] / drop[0] - 1), steps[1], ke[0], ke[1]);
+  assert_true(std::abs(drop[1] / drop[0] - 1) < 0.02);
+  assert_true(steps[1] * 4 < steps[0]);
+}
+
 // grains in air: density ratio 2100, fast (Re ~ 5) fall onto the floor
 static void test_grains_in_air(void**) {
   if (not_selected("air")) return;
@@ -330,6 +375,7 @@ int main() {
       cmocka_unit_test(test_porous_block_eps06_no_artificial_viscosity),
       cmocka_unit_test(test_rayleigh_taylor_past_linear),
       cmocka_unit_test(test_dense_bed_settles),
+      cmocka_unit_test(test_stiff_bed_substeps),
       cmocka_unit_test(test_grains_in_air),
       cmocka_unit_test(test_grains_in_glycerol),
       cmocka_unit_test(test_grains_cross_free_surface),
