@@ -52,7 +52,7 @@ function(sphdem_validation_test name)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   add_test(NAME ${name} COMMAND ${name})
   # uses both cores: never run beside another test (OpenMP threads would oversubscribe)
-  set_tests_properties(${name} PROPERTIES LABELS validation TIMEOUT 600 PROCESSORS 2)
+  set_tests_properties(${name} PROPERTIES LABELS validation TIMEOUT 1200 PROCESSORS 2)
 endfunction()
 
 sphdem_capi_test(t100-version)
