@@ -282,6 +282,13 @@ class Runner:
             self.tool(case, self.tools.seed, "sphdemSeed")
             row["wall_s"], row["cpu_s"] = self.tool(case, self.tools.run, "sphdemRun")
             row["steps"] = count_steps(case / "log.sphdemRun")
+            early = stopped_early(case / "log.sphdemRun",
+                                  as_number(self.get(case, "system/controlDict", "endTime")))
+            if early:
+                # a signal makes sphdemRun write the state and exit 0: not a complete point
+                row.update(status="failed: sphdemRun stopped early", note=early, wall_s="",
+                           cpu_s="")
+                return row
             self.tool(case, self.tools.post, "sphdemPost", ["-noCheck"])
         except StudyError as err:
             row.update(status="failed: set-up", note=str(err))
@@ -318,6 +325,25 @@ def count_steps(log):
         return ""
     found = re.findall(r"^End: (\d+) steps", text, re.MULTILINE)
     return int(found[-1]) if found else ""
+
+
+def stopped_early(log, end_time):
+    """Why sphdemRun ended before endTime although it exited 0 (a signal: it writes the state
+    and stops), or None when it reached endTime."""
+    try:
+        text = Path(log).read_text(errors="replace")
+    except OSError:
+        return "no log.sphdemRun"
+    signal = re.search(r"^Signal (\d+) received", text, re.MULTILINE)
+    end = re.findall(r"^End: \d+ steps, t = ([-+0-9.eE]+)", text, re.MULTILINE)
+    if signal:
+        return (f"signal {signal.group(1)} received at t = {end[-1] if end else '?'} s "
+                f"(stopped from outside: the run wrote its state and ended)")
+    if not end:
+        return "no 'End:' line in log.sphdemRun"
+    if end_time is not None and float(end[-1]) < end_time * (1 - 1e-6):
+        return f"ended at t = {end[-1]} s, before endTime {end_time:g} s"
+    return None
 
 
 def read_error(case):
@@ -537,20 +563,17 @@ def machine():
     return f"{model or platform.processor()}, {os.cpu_count()} CPUs, {osname}"
 
 
-def report(rows, out, total_s=None, started=None):
-    """Write accuracy.csv, accuracy.png and accuracy.txt into ``out``; print the table."""
+def report(rows, out, notes=None):
+    """Write accuracy.csv and accuracy.png into ``out`` and print the table; with ``notes``
+    (lines on how the rows were made), write the table and the notes to accuracy.txt too."""
     out.mkdir(parents=True, exist_ok=True)
     write_csv(out / "accuracy.csv", rows)
     lines = table(rows)
     run_total = sum(r["wall_s"] for r in rows if r["wall_s"] != "")
-    lines.append(f"sum of the sphdemRun wall times: {run_total:.0f} s")
-    if total_s is not None:
-        lines.append(f"total wall time of the sweep (copy, seed, run, post): {total_s:.0f} s "
-                     f"({total_s / 60:.1f} min)")
-    if started is not None:
-        lines.append(f"started {started}, on {machine()}")
+    lines.append(f"sum of the sphdemRun wall times in the table: {run_total:.0f} s")
+    lines += notes or []
     print("\n".join(lines))
-    if total_s is not None:
+    if notes is not None:
         (out / "accuracy.txt").write_text("\n".join(lines) + "\n")
     if any(measured(rows, k) for k in CASES):
         plot(rows, out / "accuracy.png")
@@ -599,6 +622,9 @@ def parse_args(argv):
     p.add_argument("-keepTimes", "--keepTimes", action="store_true",
                    help="keep each point's time directories (default: removed after "
                         "sphdemPost; logs, dictionaries and postProcessing/ stay)")
+    p.add_argument("-update", "--update", action="store_true",
+                   help="run the selected points and replace their rows in -out's accuracy.csv "
+                        "(the other rows stay; e.g. to re-run points that failed)")
     p.add_argument("-plotOnly", "--plotOnly", action="store_true",
                    help="run nothing: redraw the figure and the table from -out's accuracy.csv")
     return p.parse_args(argv)
@@ -646,6 +672,14 @@ def main(argv=None):
     runner = Runner(Tools(bin_dir), work, args.threads, args.keepTimes)
     work.mkdir(parents=True, exist_ok=True)
 
+    previous, old_notes = [], []
+    if args.update:
+        if not (out / "accuracy.csv").is_file():
+            raise StudyError(f"-update: {out / 'accuracy.csv'} missing (run the sweep first)")
+        previous = read_csv(out / "accuracy.csv")
+        if (out / "accuracy.txt").is_file():
+            old_notes = [ln for ln in (out / "accuracy.txt").read_text().splitlines()
+                         if ln.startswith(("sweep of", "updated:"))]
     started = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     print(f"study.py: {len(points)} points, {args.threads} thread(s), work {work}, out {out}")
     rows = []
@@ -661,11 +695,32 @@ def main(argv=None):
         else:
             print(f"{row['status']}: {row['note']}", flush=True)
         out.mkdir(parents=True, exist_ok=True)
-        write_csv(out / "accuracy.csv", rows)       # partial results survive an interruption
+        # partial results survive an interruption
+        write_csv(out / "accuracy.csv", merge(previous, rows) if args.update else rows)
     total = time.perf_counter() - t0
     print()
-    report(rows, out, total, started)
+    what = (f"{total:.0f} s ({total / 60:.1f} min) wall time (copy, seed, run, post), started "
+            f"{started}, {args.threads} thread(s), on {machine()}")
+    if args.update:
+        notes = old_notes + [f"updated: re-ran {', '.join(p.id for p in points)} in {what}"]
+        rows = merge(previous, rows)
+    else:
+        notes = [f"sweep of {len(points)} points: {what}"]
+    report(rows, out, notes)
     return 3 if any(r["status"].startswith("failed") for r in rows) else 0
+
+
+def row_key(row):
+    """What identifies a point in the CSV."""
+    return (row["case"], float(row["h_over_d"]), float(row["safety"]), row["coupling"],
+            row["drag"], row["kernel"])
+
+
+def merge(previous, rows):
+    """``previous`` with the rows of the same points replaced by ``rows``; new points last."""
+    new = {row_key(r): r for r in rows}
+    merged = [new.pop(row_key(r), r) for r in previous]
+    return merged + [r for r in rows if row_key(r) in new]
 
 
 if __name__ == "__main__":
