@@ -97,6 +97,8 @@ int main(int argc, char** argv) {
   }
   SPHDEM_CHECK(s, sphdem_fluid_add(s, nf, fx.data(), nullptr, fm.data(), frho.data(), nullptr));
   SPHDEM_CHECK(s, sphdem_walls_add(s, nw, wx.data(), wm.data(), nullptr, nullptr));
+  // the solver holds its own copies: release the host's, so that the peak memory is the solver's
+  for (auto* v : {&fx, &wx, &fm, &frho, &wm}) std::vector<double>().swap(*v);
   const auto t_init = std::chrono::steady_clock::now();
   SPHDEM_CHECK(s, sphdem_initialize(s));
   const double init_s = bench::seconds_since(t_init);

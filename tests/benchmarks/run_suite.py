@@ -46,10 +46,10 @@ ROOT = os.path.dirname(os.path.dirname(HERE))
 PY = "/usr/bin/python3"
 
 # Step counts: full suite and --quick. (steps, for sphdem / LIGGGHTS / PySPH)
-DAMBREAK_STEPS = {0.03: (150, 150, 60), 0.02: (80, 80, 30), 0.013: (40, 40, 15)}
+DAMBREAK_STEPS = {0.03: (150, 150, 60), 0.02: (80, 80, 30), 0.013: (40, 40, 20)}
 DAMBREAK_STEPS_QUICK = {0.03: (20, 20, 5)}
 SETTLE_SIZES = {"10k": (25, 25, 16), "50k": (50, 50, 20)}
-SETTLE_STEPS = {"10k": (3000, 2000), "50k": (3000, 1000)}  # (nsettle, nrun)
+SETTLE_STEPS = {"10k": (3000, 2000), "50k": (3000, 2000)}  # (nsettle, nrun): the input's defaults
 SETTLE_STEPS_QUICK = {"10k": (500, 200)}
 COUPLED_STEPS, COUPLED_STEPS_QUICK = 60, 8
 RUN_TIMEOUT = 1200  # seconds per process
@@ -62,6 +62,10 @@ class Suite:
         self.failures = 0
         self.log = None
         self.work = None
+
+    def scaled(self, n):
+        """A measured step count times --scale (at least 5)."""
+        return max(5, int(round(n * self.a.scale)))
 
     # ---- processes -------------------------------------------------------------------------
     def run(self, cmd, env=None, cwd=None, label=""):
@@ -112,7 +116,7 @@ class Suite:
             print(f"  {kw['part']:9s} {kw['size']:>8s} {kw['code']:>22s} {kw['threads']}t  {kw['status']}", flush=True)
 
     def fail_row(self, part, size, code, threads, status):
-        if status not in ("not installed",) and not status.startswith("input not found"):
+        if not status.startswith(("not installed", "skipped", "input not found")):
             self.failures += 1
         self.add(part=part, size=size, code=code, threads=threads, status=status)
 
@@ -165,9 +169,10 @@ class Suite:
         try:
             ls = subprocess.run(["lscpu"], stdout=subprocess.PIPE, text=True).stdout
             get = lambda k: (re.search(rf"^{k}:\s*(.+)$", ls, re.M) or [None, "?"])[1].strip()
-            lines.append(f"CPU: {get('Model name')}, {get('CPU\\(s\\)')} CPUs ({get('Socket\\(s\\)')} socket(s) x "
-                         f"{get('Core\\(s\\) per socket')} cores x {get('Thread\\(s\\) per core')} thread(s)), "
-                         f"L3 {get('L3 cache')}")
+            model, ncpu, sockets = get("Model name"), get(r"CPU\(s\)"), get(r"Socket\(s\)")
+            cores, tpc, l3 = get(r"Core\(s\) per socket"), get(r"Thread\(s\) per core"), get("L3 cache")
+            lines.append(f"CPU: {model}, {ncpu} CPUs ({sockets} socket(s) x {cores} cores x {tpc} thread(s))"
+                         + (f", L3 {l3}" if l3 != "?" else ""))
         except OSError:
             lines.append("CPU: lscpu not available")
         try:
@@ -218,7 +223,7 @@ class Suite:
         steps_of = DAMBREAK_STEPS_QUICK if self.a.quick else DAMBREAK_STEPS
         inp = self.peer_input("in.sph_dambreak_liggghts")
         for dx in self.a.dx:
-            s_sph, s_lig, s_py = steps_of.get(dx, (max(10, int(40 * (0.013 / dx) ** 3)),) * 2 + (15,))
+            s_sph, s_lig, s_py = (self.scaled(n) for n in steps_of.get(dx, (max(10, int(40 * (0.013 / dx) ** 3)),) * 2 + (15,)))
             size = f"dx={dx:g}"
             print(f"\n== dam break, {size}", flush=True)
             for mode in ("match", "default"):
@@ -239,8 +244,12 @@ class Suite:
             # LIGGGHTS
             for ranks in (1, 2):
                 code = "LIGGGHTS"
-                if not self.peer_on("liggghts") or not shutil.which("liggghts") or (ranks == 2 and not shutil.which("mpirun")):
-                    self.fail_row("dambreak", size, code, ranks, "not installed")
+                if not self.peer_on("liggghts"):
+                    self.fail_row("dambreak", size, code, ranks, "skipped (--peers)")
+                    continue
+                if not shutil.which("liggghts") or (ranks == 2 and not shutil.which("mpirun")):
+                    self.fail_row("dambreak", size, code, ranks,
+                                  "not installed" if not shutil.which("liggghts") else "not installed (mpirun)")
                     continue
                 if not inp:
                     self.fail_row("dambreak", size, code, ranks, "input not found (in.sph_dambreak_liggghts)")
@@ -251,7 +260,10 @@ class Suite:
             # PySPH
             for th in (1, 2):
                 code = "PySPH (2 evals/step)"
-                if not self.peer_on("pysph") or not self.pysph_version:
+                if not self.peer_on("pysph"):
+                    self.fail_row("dambreak", size, code, th, "skipped (--peers)")
+                    continue
+                if not self.pysph_version:
                     self.fail_row("dambreak", size, code, th, "not installed")
                     continue
                 d = os.path.join(self.work, f"pysph_dx{dx}_{th}t")
@@ -332,13 +344,15 @@ class Suite:
         inp_lmp, inp_lig = self.peer_input("in.dem_lammps"), self.peer_input("in.dem_liggghts")
         for g in self.a.grains:
             nx, ny, nz = SETTLE_SIZES[g] if g in SETTLE_SIZES else tuple(int(v) for v in g.split("x"))
-            nsettle, nrun = steps_of.get(g, (3000, 1000))
+            nsettle, nrun = steps_of.get(g, (500, 200) if self.a.quick else (3000, 2000))
+            nrun = self.scaled(nrun)
             size = f"{nx * ny * nz // 1000}k" if g in SETTLE_SIZES else g
             print(f"\n== grain settling, {nx}x{ny}x{nz} = {nx * ny * nz} grains, settle {nsettle} + measure {nrun} steps",
                   flush=True)
             ck = os.path.join(self.work, f"settled_{nx}x{ny}x{nz}.h5")
+            st = str(self.a.settle_threads)
             rc, out, _ = self.run([self.bench("bench_settle"), f"nx={nx}", f"ny={ny}", f"nz={nz}", f"nsettle={nsettle}",
-                                   "threads=2", f"save={ck}"], env={"OMP_NUM_THREADS": "2"},
+                                   f"threads={st}", f"save={ck}"], env={"OMP_NUM_THREADS": st},
                                   label=f"sphdem settle phase {size}")
             r = self.result(out)
             if rc != 0 or not r:
@@ -365,8 +379,12 @@ class Suite:
                      "-var", "nrun", str(nrun)]
             for exe, code, inp, key in (("lmp", "LAMMPS", inp_lmp, "lammps"), ("liggghts", "LIGGGHTS", inp_lig, "liggghts")):
                 for ranks in (1, 2):
-                    if not self.peer_on(key) or not shutil.which(exe) or (ranks == 2 and not shutil.which("mpirun")):
-                        self.fail_row("settle", size, code, ranks, "not installed")
+                    if not self.peer_on(key):
+                        self.fail_row("settle", size, code, ranks, "skipped (--peers)")
+                        continue
+                    if not shutil.which(exe) or (ranks == 2 and not shutil.which("mpirun")):
+                        self.fail_row("settle", size, code, ranks,
+                                      "not installed" if not shutil.which(exe) else "not installed (mpirun)")
                         continue
                     if not inp:
                         self.fail_row("settle", size, code, ranks, "input not found")
@@ -375,7 +393,7 @@ class Suite:
 
     # ---- part 3: coupled porous block --------------------------------------------------------------
     def coupled(self):
-        steps = COUPLED_STEPS_QUICK if self.a.quick else COUPLED_STEPS
+        steps = self.scaled(COUPLED_STEPS_QUICK if self.a.quick else COUPLED_STEPS)
         print(f"\n== coupled porous block, eps = 0.8, h/d = 2, {steps} steps", flush=True)
         src = os.path.join(ROOT, "cases", "constantPorosityBlock")
         case = os.path.join(self.work, "porousBlock_eps0.8_hd2")
@@ -491,6 +509,11 @@ class Suite:
                 if kes:
                     L.append("")
                     L.append("  kinetic energy per grain over the measured phase (J), settled-bed check: " + "; ".join(kes))
+                for sz, r in sorted(getattr(self, "settle_info", {}).items()):
+                    ng, ns, sec = int(r["grains"]), int(r["settle_steps"]), float(r["settle_seconds"])
+                    L.append(f"  sphdem settle phase {sz} (run once, {r['threads']} thread(s), saved, loaded by both measured runs): "
+                             f"{ns} steps, {sec:.1f} s, {ng * ns / sec / 1e6:.3f} M grain-steps/s, "
+                             f"kinetic energy per grain at its end {float(r['ke_settled']) / ng:.2e} J")
             srows = [r for r in rows if r.get("status") == "ok" and r.get("stages")]
             if srows:
                 L.append("")
@@ -589,6 +612,9 @@ def main():
     ap.add_argument("--keep-work", action="store_true")
     ap.add_argument("--no-build", action="store_true", help="do not build the benchmark programs first")
     ap.add_argument("--note", default="", help="a line added to the header")
+    ap.add_argument("--settle-threads", type=int, default=2, help="threads of sphdem's (unmeasured) settle phase [2]")
+    ap.add_argument("--scale", type=float, default=1.0,
+                    help="multiply every measured step count (not the settle phase) by this factor [1]")
     a = ap.parse_args()
     a.build_dir = os.path.abspath(a.build_dir)
     a.parts = [p.strip() for p in a.parts.split(",") if p.strip()]
@@ -645,19 +671,39 @@ def main():
     busy0 = S.cpu_busy()
     others0 = S.other_busy_processes()
     print(f"sphdem benchmark suite: parts {','.join(a.parts)}; CPU busy before start {100 * busy0:.0f} %", flush=True)
-    busy_marks = []
+    busy_marks, part_walls = [], []
     for p in a.parts:
+        t_part = time.perf_counter()
         getattr(S, p)()
+        part_walls.append((p, time.perf_counter() - t_part))
         busy_marks.append(S.other_busy_processes())
     wall = time.perf_counter() - t_start
     busy1 = S.cpu_busy()
-    others = sorted(set(others0) | set(x for m in busy_marks for x in m))
+    others, seen = [], set()
+    for x in others0 + [x for m in busy_marks for x in m]:
+        if x.split()[0] not in seen:
+            seen.add(x.split()[0])
+            others.append(x)
     loaded = bool(others) or busy0 > 0.25
 
     hdr = [f"sphdem benchmark suite ({'--quick' if a.quick else 'full'}), {started.strftime('%Y-%m-%d %H:%M')} UTC",
            f"command: {' '.join([os.path.relpath(sys.argv[0], os.getcwd())] + sys.argv[1:])}",
            f"total wall time: {wall:.0f} s ({wall / 60:.1f} min)"]
     hdr += S.machine() + S.peer_versions()
+    db = DAMBREAK_STEPS_QUICK if a.quick else DAMBREAK_STEPS
+    se = SETTLE_STEPS_QUICK if a.quick else SETTLE_STEPS
+    sc = S.scaled
+    st = []
+    if "dambreak" in a.parts:
+        st.append("dam break (sphdem/LIGGGHTS/PySPH) "
+                  + ", ".join(f"dx {k:g}: {'/'.join(str(sc(n)) for n in v)}" for k, v in db.items() if k in a.dx))
+    if "settle" in a.parts:
+        st.append("settling (settle + measured) "
+                  + ", ".join(f"{k}: {v[0]} + {sc(v[1])}" for k, v in se.items() if k in a.grains))
+    if "coupled" in a.parts:
+        st.append(f"coupled {sc(COUPLED_STEPS_QUICK if a.quick else COUPLED_STEPS)}")
+    hdr.append("steps: " + "; ".join(st) + (f" (--scale {a.scale:g})" if a.scale != 1 else ""))
+    hdr.append("wall time by part: " + ", ".join(f"{p} {w:.0f} s" for p, w in part_walls))
     hdr.append(f"machine load: CPU busy {100 * busy0:.0f} % before the start (1 s sample), {100 * busy1:.0f} % after; "
                f"other busy processes seen: {'; '.join(others) if others else 'none'}")
     if loaded:
