@@ -105,8 +105,9 @@ class Point:
 def default_sweep():
     """The default sweep: one-at-a-time variations around the baseline (h/d = 3, safety 1,
     two-way, explicit drag, Wendland C2), plus an h/d sweep of the baseline and of each model
-    variant whose error may depend on the resolution. About 25-35 min of wall time on a 2-core
-    machine with both threads (the porous block at h/d = 1.5 and 2 takes most of it)."""
+    variant whose error may depend on the resolution (29 points). Measured: 81.5 min on a
+    2-core machine shared with other work (about one core free); roughly 17-25 min when idle,
+    scaled from the points that ran free. The porous block at h/d = 1.5 and 2 takes the most."""
     points = []
 
     def add(case, hd, **kw):
@@ -412,6 +413,23 @@ def measured(rows, key):
             and r["error"] != "" and r["wall_s"] != "" and r["error"] > 0]
 
 
+#: Below this CPU time / (wall time x threads) of sphdemRun, a point counts as having shared
+#: the cores with other work (an idle machine gives about 0.95 with 2 threads here).
+SHARED_USE = 0.75
+
+
+def cpu_use(row):
+    """CPU time / (wall time x threads) of the point's sphdemRun, or None."""
+    if row.get("cpu_s") in (None, "") or not row.get("wall_s") or not row.get("threads"):
+        return None
+    return row["cpu_s"] / (row["wall_s"] * row["threads"])
+
+
+def shared(row):
+    use = cpu_use(row)
+    return use is not None and use < SHARED_USE
+
+
 def pareto_front(rows):
     """The rows no other row beats in both wall time and error, by increasing wall time."""
     front, best = [], math.inf
@@ -454,8 +472,7 @@ def table(rows):
         signed = f"{100 * r['error_signed']:+.3g} %" if r["error_signed"] != "" else ""
         wall = f"{r['wall_s']:.1f}" if r["wall_s"] != "" else "-"
         mark = "*" if id(r) in on_front else " "
-        use = (f"{r['cpu_s'] / (r['wall_s'] * r['threads']):.2f}"
-               if r["cpu_s"] != "" and r["wall_s"] and r["threads"] else "")
+        use = f"{cpu_use(r):.2f}" if cpu_use(r) is not None else ""
         status = r["status"] + (f" ({r['note']})" if r["status"] != "ok" and r["note"] else "")
         lines.append(f"{case_key(r):<6} {float(r['h_over_d']):>4g} {float(r['safety']):>6g} "
                      f"{r['coupling']:<8} {r['drag']:<12} {r['kernel']:<11} {err:>8} "
@@ -463,8 +480,12 @@ def table(rows):
                      f" {use:>4} {mark}{status}")
     lines.append("(* = on the Pareto front of its case: no other point is both faster and more "
                  "accurate; signed = too fast (+) / too slow (-), porous block only; cpu = "
-                 "CPU time / (wall time x threads) of sphdemRun, well below 1 when the cores "
-                 "were shared)")
+                 f"CPU time / (wall time x threads) of sphdemRun: below {SHARED_USE:g} the "
+                 "cores were shared with other work and the wall time is inflated)")
+    n_shared = sum(shared(r) for r in rows)
+    if n_shared:
+        lines.append(f"{n_shared} of {len(rows)} points ran on shared cores (cpu < "
+                     f"{SHARED_USE:g}): their wall times are not those of an idle machine")
     for key in CASES:
         ok = measured(rows, key)
         if not ok:
@@ -488,7 +509,7 @@ def plot(rows, path):
     markers = {"sps": "o", "block": "s"}
     colours = {}
     palette = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    fig, ax = plt.subplots(figsize=(9, 6.2))
+    fig, ax = plt.subplots(figsize=(11.5, 6.4))
     for key, (_, label) in CASES.items():
         ok = measured(rows, key)
         if not ok:
@@ -498,10 +519,15 @@ def plot(rows, path):
             if v not in colours:
                 colours[v] = palette[len(colours) % len(palette)]
         for v in sorted({variant(r) for r in ok}, key=list(colours).index):
-            sel = [r for r in ok if variant(r) == v]
-            ax.scatter([r["wall_s"] for r in sel], [100 * r["error"] for r in sel],
-                       marker=markers.get(key, "^"), s=42, color=colours[v], alpha=0.85,
-                       zorder=3)
+            for busy in (False, True):
+                sel = [r for r in ok if variant(r) == v and shared(r) == busy]
+                if not sel:
+                    continue
+                # hollow: the point shared the cores with other work (inflated wall time)
+                ax.scatter([r["wall_s"] for r in sel], [100 * r["error"] for r in sel],
+                           marker=markers.get(key, "^"), s=42, alpha=0.9, zorder=3,
+                           facecolors="none" if busy else colours[v], edgecolors=colours[v],
+                           linewidths=1.3)
         front = pareto_front(ok)
         xs = [r["wall_s"] for r in front]
         ys = [100 * r["error"] for r in front]
@@ -528,8 +554,13 @@ def plot(rows, path):
     handles = [Line2D([], [], marker=markers[k], ls="", color="0.3", label=CASES[k][1])
                for k in CASES if measured(rows, k)]
     handles += [Line2D([], [], marker="o", ls="", color=c, label=v) for v, c in colours.items()]
+    if any(shared(r) for r in rows):
+        handles.append(Line2D([], [], marker="o", ls="", markerfacecolor="none",
+                              markeredgecolor="0.3",
+                              label=f"hollow: cores shared (cpu/wall < {SHARED_USE:g})"))
     handles += [h for h in ax.get_legend_handles_labels()[0]]
-    ax.legend(handles=handles, fontsize=8, loc="best", framealpha=0.9)
+    ax.legend(handles=handles, fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+              borderaxespad=0.0)
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("sphdemRun wall time [s]")
@@ -654,7 +685,7 @@ def main(argv=None):
     if args.plotOnly:
         if not (out / "accuracy.csv").is_file():
             raise StudyError(f"{out / 'accuracy.csv'}: missing (run the sweep first)")
-        report(read_csv(out / "accuracy.csv"), out)
+        report(read_csv(out / "accuracy.csv"), out, old_notes_of(out) or None)
         return 0
     points = select(quick_sweep() if args.quick else default_sweep(), args)
     if args.list:
@@ -677,9 +708,7 @@ def main(argv=None):
         if not (out / "accuracy.csv").is_file():
             raise StudyError(f"-update: {out / 'accuracy.csv'} missing (run the sweep first)")
         previous = read_csv(out / "accuracy.csv")
-        if (out / "accuracy.txt").is_file():
-            old_notes = [ln for ln in (out / "accuracy.txt").read_text().splitlines()
-                         if ln.startswith(("sweep of", "updated:"))]
+        old_notes = old_notes_of(out)
     started = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     print(f"study.py: {len(points)} points, {args.threads} thread(s), work {work}, out {out}")
     rows = []
@@ -708,6 +737,14 @@ def main(argv=None):
         notes = [f"sweep of {len(points)} points: {what}"]
     report(rows, out, notes)
     return 3 if any(r["status"].startswith("failed") for r in rows) else 0
+
+
+def old_notes_of(out):
+    """The lines of an existing accuracy.txt that say how its rows were made."""
+    if not (out / "accuracy.txt").is_file():
+        return []
+    return [ln for ln in (out / "accuracy.txt").read_text().splitlines()
+            if ln.startswith(("sweep of", "updated:", "total wall time", "started"))]
 
 
 def row_key(row):
