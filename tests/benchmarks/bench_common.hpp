@@ -138,4 +138,28 @@ inline double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// The measured part of a benchmark: warm-up steps, then `steps` timed steps; the stage profile
+// before and after, the simulated time span and the mean neighbour count over the timed steps.
+struct Measured {
+  double seconds = 0, t_sim0 = 0, t_sim1 = 0, mean_neighbours = 0;
+  std::map<std::string, double> p0, p1;
+};
+inline Measured measure_steps(sphdem_solver* s, int warmup, int steps) {
+  Measured m;
+  for (int i = 0; i < warmup; ++i) SPHDEM_CHECK(s, sphdem_step_once(s, 0, nullptr));
+  m.p0 = profile_seconds(s);
+  SPHDEM_CHECK(s, sphdem_time(s, &m.t_sim0));
+  double nb_sum = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < steps; ++i) {
+    SPHDEM_CHECK(s, sphdem_step_once(s, 0, nullptr));
+    nb_sum += scenes::info(s, "meanNeighbours");
+  }
+  m.seconds = seconds_since(t0);
+  m.p1 = profile_seconds(s);
+  SPHDEM_CHECK(s, sphdem_time(s, &m.t_sim1));
+  m.mean_neighbours = nb_sum / steps;
+  return m;
+}
+
 }  // namespace bench

@@ -102,19 +102,10 @@ int main(int argc, char** argv) {
   const auto t_init = std::chrono::steady_clock::now();
   SPHDEM_CHECK(s, sphdem_initialize(s));
   const double init_s = bench::seconds_since(t_init);
-  for (int i = 0; i < warmup; ++i) SPHDEM_CHECK(s, sphdem_step_once(s, 0, nullptr));
-  const auto p0 = bench::profile_seconds(s);
-  double t_sim0 = 0, t_sim1 = 0;
-  SPHDEM_CHECK(s, sphdem_time(s, &t_sim0));
-  double nb_sum = 0;
-  const auto t0 = std::chrono::steady_clock::now();
-  for (int i = 0; i < steps; ++i) {
-    SPHDEM_CHECK(s, sphdem_step_once(s, 0, nullptr));
-    nb_sum += scenes::info(s, "meanNeighbours");
-  }
-  const double sec = bench::seconds_since(t0);
-  const auto p1 = bench::profile_seconds(s);
-  SPHDEM_CHECK(s, sphdem_time(s, &t_sim1));
+  const bench::Measured ms = bench::measure_steps(s, warmup, steps);
+  const double sec = ms.seconds, t_sim0 = ms.t_sim0, t_sim1 = ms.t_sim1, nb_sum = ms.mean_neighbours * steps;
+  const auto& p0 = ms.p0;
+  const auto& p1 = ms.p1;
   const double nb = nb_sum / steps;
   const double lost = scenes::info(s, "lost/fluid");
   const std::string effects = bench::info_text(s, "effects");
