@@ -38,6 +38,20 @@ inline int filter_range(const double* __restrict x, const double* __restrict y, 
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + n), _mm256_maskz_compress_epi32(m, ids));
     n += __builtin_popcount(static_cast<unsigned>(m));
   }
+  if (k < e) {  // the last 1..7 candidates: masked loads (no scalar tail; a range holds ~11)
+    const __mmask8 lm = static_cast<__mmask8>((1u << (e - k)) - 1u);
+    const __m512d dx = _mm512_sub_pd(vxa, _mm512_maskz_loadu_pd(lm, x + k));
+    const __m512d dy = _mm512_sub_pd(vya, _mm512_maskz_loadu_pd(lm, y + k));
+    const __m512d dz = _mm512_sub_pd(vza, _mm512_maskz_loadu_pd(lm, z + k));
+    const __m512d r2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
+    const __m512d c = _mm512_max_pd(vh, _mm512_maskz_loadu_pd(lm, hh4 + k));
+    const __mmask8 m = ExcludeZero ? (_mm512_mask_cmp_pd_mask(lm, r2, c, _CMP_LT_OQ) & _mm512_cmp_pd_mask(r2, zero, _CMP_GT_OQ))
+                                   : _mm512_mask_cmp_pd_mask(lm, r2, c, _CMP_LT_OQ);
+    const __m256i ids = _mm256_add_epi32(_mm256_set1_epi32(k), iota);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + n), _mm256_maskz_compress_epi32(m, ids));
+    n += __builtin_popcount(static_cast<unsigned>(m));
+    k = e;
+  }
 #endif
   for (; k < e; ++k) {
     const double dx = xa - x[k], dy = ya - y[k], dz = za - z[k];
@@ -67,6 +81,18 @@ inline int filter_range_const(const double* __restrict x, const double* __restri
     const __m256i ids = _mm256_add_epi32(_mm256_set1_epi32(k), iota);
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + n), _mm256_maskz_compress_epi32(m, ids));
     n += __builtin_popcount(static_cast<unsigned>(m));
+  }
+  if (k < e) {
+    const __mmask8 lm = static_cast<__mmask8>((1u << (e - k)) - 1u);
+    const __m512d dx = _mm512_sub_pd(vxa, _mm512_maskz_loadu_pd(lm, x + k));
+    const __m512d dy = _mm512_sub_pd(vya, _mm512_maskz_loadu_pd(lm, y + k));
+    const __m512d dz = _mm512_sub_pd(vza, _mm512_maskz_loadu_pd(lm, z + k));
+    const __m512d r2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
+    const __mmask8 m = _mm512_mask_cmp_pd_mask(lm, r2, vc, _CMP_LT_OQ);
+    const __m256i ids = _mm256_add_epi32(_mm256_set1_epi32(k), iota);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + n), _mm256_maskz_compress_epi32(m, ids));
+    n += __builtin_popcount(static_cast<unsigned>(m));
+    k = e;
   }
 #endif
   for (; k < e; ++k) {
