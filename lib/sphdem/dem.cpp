@@ -6,6 +6,7 @@
 #include <cmath>
 #include <type_traits>
 
+#include "filter.hpp"
 #include "parallel.hpp"
 #include "solver.hpp"
 
@@ -120,11 +121,6 @@ inline Vec3 tangential(Vec3& xi, const Vec3& n, const Vec3& vt, double dt, doubl
   return ft;
 }
 
-inline ContactHistory* find_history(std::vector<ContactHistory>& h, Index partner) {
-  for (auto& c : h)
-    if (c.partner == partner) return &c;
-  return nullptr;
-}
 }  // namespace
 
 template <class Law, bool Fric, bool Roll>
@@ -151,7 +147,14 @@ void Solver::contacts_loop() {
   const double dt = contact_dt_;  // slip accumulates over the time the grains moved
   const double dt_roll = dt_pending_;
   double omax = 0.0;
-#pragma omp parallel for schedule(dynamic, 64) num_threads(nt) reduction(max : omax)
+  double rmax = 0.0;
+  for (double d : gr_.d) rmax = std::max(rmax, 0.5 * d);
+  if (static_cast<int>(scratch_.size()) < nt) scratch_.resize(nt);
+  const double *__restrict GX = g.x.data(), *__restrict GY = g.y.data(), *__restrict GZ = g.z.data();
+#pragma omp parallel num_threads(nt) reduction(max : omax)
+  {
+  NeighbourScratch& nb = scratch(omp_thread());
+#pragma omp for schedule(dynamic, 64)
   for (std::int64_t i = 0; i < n; ++i) {
     const std::int32_t si = g.owned_slot[i];
     const Vec3 xi(g.x[si], g.y[si], g.z[si]);
@@ -159,17 +162,18 @@ void Solver::contacts_loop() {
     const double ri = 0.5 * g.d[si], mi = g.m[si];
     Vec3 f = Vec3::Zero(), tq = Vec3::Zero();
     // rotation: the slip velocity at the contact uses the step's mid-point velocities (those that
-    // moved the grains), the same on both sides of a pair
-    // the previous springs move to a per-thread buffer and the grain's list is rebuilt from the
-    // contacts found now (both buffers keep their capacity: no allocation once warm)
-    static thread_local std::vector<ContactHistory> old;
+    // moved the grains), the same on both sides of a pair.
+    // The springs are updated in place: each contact found now takes its spring from the grain's
+    // list (found[] marks it) or appends a new one; springs whose contact ended are dropped after
+    // the search. No allocation once the lists are warm.
     std::vector<ContactHistory>* hist = nullptr;
+    std::size_t nold = 0;
     Vec3 wi = Vec3::Zero(), vmi = Vec3::Zero();
     if constexpr (Rot) wi = gr_.w[i];
     if constexpr (Fric) {
       hist = &gr_.hist[i];
-      old.swap(*hist);
-      hist->clear();
+      nold = hist->size();
+      nb.flag.assign(nold, 0);
       vmi = gr_.v[i];
     }
     const double Ii = 0.1 * mi * g.d[si] * g.d[si];
@@ -184,12 +188,15 @@ void Solver::contacts_loop() {
       if constexpr (Fric) {
         const Vec3 vrel = (vmi - vmj) - (li * wi + lj * wj).cross(nij);
         const Vec3 vt = vrel - vrel.dot(nij) * nij;
-        ContactHistory* h = find_history(old, partner);
-        ContactHistory c;
-        c.partner = partner;
-        if (h) c.xi = h->xi;
-        const Vec3 ft = tangential(c.xi, nij, vt, dt, kt_ratio * kt, sqrt_ratio * beta, mu, fn);
-        hist->push_back(c);
+        std::size_t q = 0;
+        while (q < nold && (*hist)[q].partner != partner) ++q;
+        if (q == nold) {
+          q = hist->size();
+          hist->push_back(ContactHistory{partner, Vec3::Zero()});
+        } else {
+          nb.flag[q] = 1;
+        }
+        const Vec3 ft = tangential((*hist)[q].xi, nij, vt, dt, kt_ratio * kt, sqrt_ratio * beta, mu, fn);
         f += ft;
         tq += (-li * nij).cross(ft);
       }
@@ -206,26 +213,32 @@ void Solver::contacts_loop() {
         }
       }
     };
+    // candidates within ri + rmax (vectorised), then the exact test r < ri + rj
+    const double cr = ri + rmax;
+    int cnt = 0;
     g.grid.for_ranges(xi, [&](std::int32_t b, std::int32_t en) {
-      for (std::int32_t s = b; s < en; ++s) {
-        if (s == si) continue;
-        const Vec3 rij(xi[0] - g.x[s], xi[1] - g.y[s], xi[2] - g.z[s]);
-        const double rs = 0.5 * g.d[s];
-        const double sum_r = ri + rs;
-        const double r2 = rij.squaredNorm();
-        if (r2 >= sum_r * sum_r || r2 == 0.0) continue;
-        const double r = std::sqrt(r2);
-        const Vec3 nij = rij / r;  // from j to i
-        const double delta = sum_r - r;
-        const double ddot = -(vi - Vec3(g.vx[s], g.vy[s], g.vz[s])).dot(nij);  // closing speed
-        const std::int32_t j = g.src[s];
-        Vec3 vmj = Vec3::Zero(), wj = Vec3::Zero();
-        if constexpr (Fric) vmj = gr_.v[j];
-        if constexpr (Rot) wj = gr_.w[j];
-        contact(nij, delta, ddot, ri * rs / sum_r, mi * g.m[s] / (mi + g.m[s]), vmj, wj, ri - 0.5 * delta,
-                rs - 0.5 * delta, 0.1 * g.m[s] * g.d[s] * g.d[s], gr_.id[j]);
-      }
+      nb.ensure(cnt + (en - b));
+      cnt = filter_range_const(GX, GY, GZ, b, en, xi[0], xi[1], xi[2], cr * cr, nb.idx.data(), cnt);
     });
+    for (int c = 0; c < cnt; ++c) {
+      const std::int32_t s = nb.idx[c];
+      if (s == si) continue;
+      const Vec3 rij(xi[0] - GX[s], xi[1] - GY[s], xi[2] - GZ[s]);
+      const double rs = 0.5 * g.d[s];
+      const double sum_r = ri + rs;
+      const double r2 = rij.squaredNorm();
+      if (r2 >= sum_r * sum_r || r2 == 0.0) continue;
+      const double r = std::sqrt(r2);
+      const Vec3 nij = rij / r;  // from j to i
+      const double delta = sum_r - r;
+      const double ddot = -(vi - Vec3(g.vx[s], g.vy[s], g.vz[s])).dot(nij);  // closing speed
+      const std::int32_t j = g.src[s];
+      Vec3 vmj = Vec3::Zero(), wj = Vec3::Zero();
+      if constexpr (Fric) vmj = gr_.v[j];
+      if constexpr (Rot) wj = gr_.w[j];
+      contact(nij, delta, ddot, ri * rs / sum_r, mi * g.m[s] / (mi + g.m[s]), vmj, wj, ri - 0.5 * delta,
+              rs - 0.5 * delta, 0.1 * g.m[s] * g.d[s] * g.d[s], gr_.id[j]);
+    }
     for (std::size_t q = 0; q < planes.size(); ++q) {
       const auto& pl = planes[q];
       const double dist = (xi - pl.p).dot(pl.n);
@@ -234,8 +247,16 @@ void Solver::contacts_loop() {
       contact(pl.n, delta, -vi.dot(pl.n), ri, mi, Vec3::Zero(), Vec3::Zero(), dist, 0.0, 0.0,
               -1 - static_cast<Index>(q));
     }
+    if constexpr (Fric) {
+      // drop the springs of contacts that ended (kept order: the old survivors, then the new)
+      std::size_t w = 0;
+      for (std::size_t q = 0; q < hist->size(); ++q)
+        if (q >= nold || nb.flag[q]) (*hist)[w++] = (*hist)[q];
+      hist->resize(w);
+    }
     gr_.f_contact[i] = f;
     if constexpr (Rot) gr_.torque[i] = tq;
+  }
   }
   max_overlap_ = omax;
 }

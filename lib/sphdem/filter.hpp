@@ -104,8 +104,10 @@ inline int filter_range_const(const double* __restrict x, const double* __restri
 }
 
 // Per-thread scratch for neighbour lists (kept by the solver: no allocation in the step).
-struct NeighbourScratch {
+// One cache line at least per thread: the vectors' headers are written in the loops (false sharing).
+struct alignas(64) NeighbourScratch {
   std::vector<std::int32_t> idx;
+  std::vector<std::uint8_t> flag;  // per-grain marks (contact springs found this step)
   void ensure(std::size_t n) {
     if (idx.size() < n + 8) idx.resize(2 * n + 64);
   }

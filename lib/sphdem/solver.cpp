@@ -750,13 +750,42 @@ void Solver::sort_particles() {
   }
 }
 
+namespace {
+// dst = src, the elements copied by all threads (the per-step backup is a memory copy of the whole
+// state; done by one thread it was a tenth of a grain step at 2 threads)
+template <class T>
+void par_copy(std::vector<T>& dst, const std::vector<T>& src, int nt) {
+  dst.resize(src.size());
+  const std::int64_t n = static_cast<std::int64_t>(src.size());
+  T* __restrict d = dst.data();
+  const T* __restrict s = src.data();
+  if (n < 16384 || nt < 2) {  // small sets: a parallel region costs microseconds
+    std::copy(s, s + n, d);
+    return;
+  }
+#pragma omp parallel for schedule(static) num_threads(nt)
+  for (std::int64_t i = 0; i < n; ++i) d[i] = s[i];
+}
+}  // namespace
+
 void Solver::save_backup() {
+  const int nt = resolve_threads(mdl_.threads);
   backup_.t = t_;
   backup_.nstep = nstep_;
-  backup_.fl.id = fl_.id; backup_.fl.x = fl_.x; backup_.fl.v = fl_.v; backup_.fl.a = fl_.a;
-  backup_.fl.m = fl_.m; backup_.fl.rho = fl_.rho; backup_.fl.drho = fl_.drho;
-  backup_.fl.h = fl_.h; backup_.fl.P = fl_.P; backup_.fl.eps = fl_.eps;
-  backup_.gr = gr_;
+  FluidSet& b = backup_.fl;
+  par_copy(b.id, fl_.id, nt); par_copy(b.x, fl_.x, nt); par_copy(b.v, fl_.v, nt); par_copy(b.a, fl_.a, nt);
+  par_copy(b.m, fl_.m, nt); par_copy(b.rho, fl_.rho, nt); par_copy(b.drho, fl_.drho, nt);
+  par_copy(b.h, fl_.h, nt); par_copy(b.P, fl_.P, nt); par_copy(b.eps, fl_.eps, nt);
+  GrainSet& g = backup_.gr;
+  par_copy(g.id, gr_.id, nt); par_copy(g.x, gr_.x, nt); par_copy(g.v, gr_.v, nt); par_copy(g.a, gr_.a, nt);
+  par_copy(g.d, gr_.d, nt); par_copy(g.m, gr_.m, nt); par_copy(g.rho_p, gr_.rho_p, nt);
+  par_copy(g.f_contact, gr_.f_contact, nt); par_copy(g.f_fluid, gr_.f_fluid, nt); par_copy(g.f_drag, gr_.f_drag, nt);
+  par_copy(g.f_press, gr_.f_press, nt); par_copy(g.eps, gr_.eps, nt); par_copy(g.shepard, gr_.shepard, nt);
+  par_copy(g.uf, gr_.uf, nt); par_copy(g.S, gr_.S, nt); par_copy(g.t_drag, gr_.t_drag, nt);
+  par_copy(g.f_ext, gr_.f_ext, nt); par_copy(g.f_am, gr_.f_am, nt); par_copy(g.f_lift, gr_.f_lift, nt);
+  par_copy(g.af, gr_.af, nt); par_copy(g.w, gr_.w, nt); par_copy(g.alpha, gr_.alpha, nt);
+  par_copy(g.torque, gr_.torque, nt); par_copy(g.hist, gr_.hist, nt);
+  static_assert(sizeof(GrainSet) == 24 * sizeof(std::vector<double>), "save_backup: copy every GrainSet field");
   backup_.valid = true;
 }
 

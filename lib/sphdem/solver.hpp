@@ -220,7 +220,8 @@ class Solver {
     std::vector<std::int32_t> src;  // owned index or -1 - wall index
     std::vector<std::int32_t> owned_slot;  // packed slot of each owned particle
     std::vector<std::int32_t> wall_slots;  // packed slots of the walls (and images) near the fluid
-    std::vector<std::uint8_t> near, near_tmp;  // per cell: a fluid slot within reach cells
+    std::vector<std::int32_t> fcount;      // fluid slots before each slot (running count)
+    std::vector<std::uint8_t> wall_active;  // per slot: a wall with fluid in its candidate ranges
     std::vector<Vec3> pos;  // scratch
     std::vector<PackSource> cand;
     std::vector<std::int32_t> order;

@@ -145,46 +145,22 @@ void Solver::stage_fluid_pack() {
   // Walls with no fluid slot in the cells within reach have nothing to extrapolate from: the wall
   // stages would give them vg = u and P = 0 (rho = rho0). They are set so here, once per step, and
   // only the walls near the fluid are passed to the wall stages (in a dam break most of the tank is
-  // dry). The cell flag is conservative: reach cells cover the pair cut-off 2 max(h_a, h_b).
-  const CellGrid& G = p.grid;
-  const std::int64_t ncell = static_cast<std::int64_t>(G.nx) * G.ny * G.nz;
-  p.near.assign(static_cast<std::size_t>(ncell), 0);
-  for (std::int64_t c = 0; c < ncell; ++c)
-    for (std::int32_t s = G.start[c]; s < G.start[c + 1]; ++s)
-      if (p.src[s] >= 0) { p.near[c] = 1; break; }
-  // dilate by 'reach' cells along x, y, z in turn (separable): near_tmp[i] = max over |d| <= R of
-  // near[i + d] along the axis
-  p.near_tmp.resize(p.near.size());
-  const int R = G.reach;
-  const std::int64_t nxy = static_cast<std::int64_t>(G.nx) * G.ny;
-  const std::int64_t strides[3] = {1, G.nx, nxy};
-  const int dims[3] = {G.nx, G.ny, G.nz};
-  for (int ax = 0; ax < 3; ++ax) {
-    const std::int64_t st = strides[ax];
-    const int n_ax = dims[ax];
-    const std::uint8_t* __restrict in = p.near.data();
-    std::uint8_t* __restrict outp = p.near_tmp.data();
-    const std::int64_t nlines = ncell / n_ax;
-#pragma omp parallel for schedule(static) num_threads(nt)
-    for (std::int64_t l = 0; l < nlines; ++l) {
-      // first cell of line l: lines are indexed by the two other coordinates
-      const std::int64_t base = ax == 0 ? l * G.nx : (ax == 1 ? (l / G.nx) * nxy + l % G.nx : l);
-      for (int i = 0; i < n_ax; ++i) {
-        std::uint8_t f = 0;
-        const int d0 = std::max(-R, -i), d1 = std::min(R, n_ax - 1 - i);
-        for (int d = d0; d <= d1; ++d) f |= in[base + (i + d) * st];
-        outp[base + i * st] = f;
-      }
-    }
-    p.near.swap(p.near_tmp);
-  }
-  p.wall_slots.clear();
+  // dry). A running count of fluid slots tells whether a candidate range holds fluid: exact, since
+  // the ranges are those the wall stages search.
+  p.fcount.resize(nc + 1);
+  p.fcount[0] = 0;
+  for (std::size_t s = 0; s < nc; ++s) p.fcount[s + 1] = p.fcount[s] + (p.src[s] >= 0 ? 1 : 0);
+  p.wall_active.assign(nc, 0);
   const std::size_t nprimary = nf + nw;
-  for (std::size_t s = 0; s < nc; ++s) {
+#pragma omp parallel for schedule(dynamic, 256) num_threads(nt)
+  for (std::int64_t s = 0; s < nci; ++s) {
     if (p.src[s] >= 0) continue;
-    const std::int32_t q = p.order[s];
-    if (p.near[G.cell_of[q]]) {
-      p.wall_slots.push_back(static_cast<std::int32_t>(s));
+    bool near = false;
+    p.grid.for_ranges(Vec3(p.x[s], p.y[s], p.z[s]), [&](std::int32_t b, std::int32_t e) {
+      near = near || p.fcount[e] > p.fcount[b];
+    });
+    if (near) {
+      p.wall_active[s] = 1;
       continue;
     }
     const std::int32_t w = -1 - p.src[s];
@@ -196,12 +172,15 @@ void Solver::stage_fluid_pack() {
     p.rho[s] = mdl_.rho0;
     p.irho[s] = 1.0 / mdl_.rho0;
     p.pterm[s] = 0.0;
-    if (static_cast<std::size_t>(q) < nprimary) {
+    if (static_cast<std::size_t>(p.order[s]) < nprimary) {
       wl_.vg[w] = u;
       wl_.P[w] = 0.0;
       wl_.rho[w] = mdl_.rho0;
     }
   }
+  p.wall_slots.clear();
+  for (std::size_t s = 0; s < nc; ++s)
+    if (p.wall_active[s]) p.wall_slots.push_back(static_cast<std::int32_t>(s));
 }
 
 // Adami, Hu & Adams (2012) generalized wall boundary: wall pressure from the surrounding fluid
