@@ -22,11 +22,15 @@ void Solver::pack_grains(GrainPacked& g, double range) {
   const std::size_t nc = g.cand.size();
   const Vec3 L = box_.length();
   g.pos.resize(nc);
-  for (std::size_t c = 0; c < nc; ++c) {
-    const PackSource& s = g.cand[c];
-    g.pos[c] = gr_.x[s.src] + Vec3(s.shift[0] * L[0], s.shift[1] * L[1], s.shift[2] * L[2]);
+  {
+    const std::int64_t ncc = static_cast<std::int64_t>(nc);
+#pragma omp parallel for schedule(static) num_threads(nc > 16384 ? nt : 1)
+    for (std::int64_t c = 0; c < ncc; ++c) {
+      const PackSource& s = g.cand[c];
+      g.pos[c] = gr_.x[s.src] + Vec3(s.shift[0] * L[0], s.shift[1] * L[1], s.shift[2] * L[2]);
+    }
   }
-  g.grid.build(g.pos, range, g.order);
+  g.grid.build(g.pos, range, g.order, 1, nt);
   auto rs = [nc](std::vector<double>& v) { v.resize(nc); };
   rs(g.x); rs(g.y); rs(g.z); rs(g.vx); rs(g.vy); rs(g.vz); rs(g.d); rs(g.m); rs(g.V);
   g.src.resize(nc);

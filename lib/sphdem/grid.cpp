@@ -9,7 +9,7 @@
 namespace sphdem {
 
 void CellGrid::build(const std::vector<Vec3>& pos, double range,
-                     std::vector<std::int32_t>& order, int reach_cells) {
+                     std::vector<std::int32_t>& order, int reach_cells, int nt) {
   reach = reach_cells;
   const double cell_size = range / reach_cells;
   const std::size_t n = pos.size();
@@ -19,14 +19,21 @@ void CellGrid::build(const std::vector<Vec3>& pos, double range,
     start.assign(1, 0);
     return;
   }
-  Vec3 lo = pos[0], hi = pos[0];
-  for (const auto& p : pos) {
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
+  const std::int64_t ni = static_cast<std::int64_t>(n);
+  if (n < 16384) nt = 1;  // a parallel region costs microseconds
+  double l0 = pos[0][0], l1 = pos[0][1], l2 = pos[0][2], h0 = l0, h1 = l1, h2 = l2;
+  int nonfinite = 0;
+#pragma omp parallel for schedule(static) num_threads(nt) reduction(min : l0, l1, l2) reduction(max : h0, h1, h2) reduction(| : nonfinite)
+  for (std::int64_t q = 0; q < ni; ++q) {
+    const Vec3& p = pos[q];
+    nonfinite |= std::isfinite(p[0] + p[1] + p[2]) ? 0 : 1;
+    l0 = std::min(l0, p[0]); l1 = std::min(l1, p[1]); l2 = std::min(l2, p[2]);
+    h0 = std::max(h0, p[0]); h1 = std::max(h1, p[1]); h2 = std::max(h2, p[2]);
   }
+  Vec3 lo(l0, l1, l2), hi(h0, h1, h2);
   if (!(cell_size > 0.0) || !std::isfinite(cell_size))
     throw Error(Status::SPHDEM_ERR_INTERNAL, "cell grid: invalid cell size");
-  if (!lo.allFinite() || !hi.allFinite())
+  if (nonfinite || !lo.allFinite() || !hi.allFinite())
     throw NumericError("a particle position is not finite (NaN or inf) while building the cell grid");
   cell = cell_size;
   inv_cell = 1.0 / cell;
@@ -51,16 +58,16 @@ void CellGrid::build(const std::vector<Vec3>& pos, double range,
   const std::int64_t nc = static_cast<std::int64_t>(nx) * ny * nz;
   start.assign(nc + 1, 0);
   cell_of.resize(n);
-  for (std::size_t q = 0; q < n; ++q) {
+#pragma omp parallel for schedule(static) num_threads(nt)
+  for (std::int64_t q = 0; q < ni; ++q) {
     int i, j, k;
     coords(pos[q], i, j, k);
     i = std::min(std::max(i, 0), nx - 1);
     j = std::min(std::max(j, 0), ny - 1);
     k = std::min(std::max(k, 0), nz - 1);
-    const std::int32_t c = static_cast<std::int32_t>((static_cast<std::int64_t>(k) * ny + j) * nx + i);
-    cell_of[q] = c;
-    ++start[c + 1];
+    cell_of[q] = static_cast<std::int32_t>((static_cast<std::int64_t>(k) * ny + j) * nx + i);
   }
+  for (std::size_t q = 0; q < n; ++q) ++start[cell_of[q] + 1];
   for (std::int64_t c = 0; c < nc; ++c) start[c + 1] += start[c];
   // stable counting sort
   fill_.assign(start.begin(), start.end() - 1);

@@ -32,7 +32,8 @@ class CellGrid {
  public:
   // Build from positions for interaction range 'range' with cells of range/reach; returns the
   // permutation (packed slot -> input index) in 'order'.
-  void build(const std::vector<Vec3>& pos, double range, std::vector<std::int32_t>& order, int reach = 1);
+  // nt: threads for the bounding box and the cell assignment (the counting sort is serial).
+  void build(const std::vector<Vec3>& pos, double range, std::vector<std::int32_t>& order, int reach = 1, int nt = 1);
   // Cell coordinates of a point, clamped to [-1, n] (outside cells are empty).
   inline void coords(const Vec3& p, int& i, int& j, int& k) const {
     i = clampc(static_cast<int>(std::floor((p[0] - origin[0]) * inv_cell)), nx);

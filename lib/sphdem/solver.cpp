@@ -511,7 +511,10 @@ double Solver::stable_dt(std::string* limiter) const {
   };
   if (eff_.fluid && !fl_.h.empty()) {
     double hmin = 1e300, amax_ratio = 0;  // max |a|/h
-    for (std::size_t i = 0; i < fl_.size(); ++i) {
+    const std::int64_t nf = static_cast<std::int64_t>(fl_.size());
+    const int nt = nf > 16384 ? resolve_threads(mdl_.threads) : 1;
+#pragma omp parallel for schedule(static) num_threads(nt) reduction(min : hmin) reduction(max : amax_ratio)
+    for (std::int64_t i = 0; i < nf; ++i) {
       hmin = std::min(hmin, fl_.h[i]);
       amax_ratio = std::max(amax_ratio, fl_.a[i].norm() / fl_.h[i]);
     }
@@ -806,17 +809,25 @@ void Solver::check_state() {
   const std::size_t nf = fl_.size();
   std::int64_t bad = -1;
   int why = 0;
-  for (std::size_t i = 0; i < nf && bad < 0; ++i) {
-    if (!fl_.x[i].allFinite() || !fl_.v[i].allFinite() || !fl_.a[i].allFinite() || !std::isfinite(fl_.rho[i]) || !std::isfinite(fl_.drho[i])) {
-      bad = static_cast<std::int64_t>(i);
-      why = 1;
-      break;
+  {
+    // the first particle (lowest index) that fails, found by all threads
+    const std::int64_t n = static_cast<std::int64_t>(nf);
+    const int nt = n > 16384 ? resolve_threads(mdl_.threads) : 1;
+    std::int64_t first = n;
+    const bool has_eps = !fl_.eps.empty();
+#pragma omp parallel for schedule(static) num_threads(nt) reduction(min : first)
+    for (std::int64_t i = 0; i < n; ++i) {
+      const double e = has_eps ? fl_.eps[i] : 1.0;
+      const double r = fl_.rho[i] / (e * mdl_.rho0);
+      const bool ok = fl_.x[i].allFinite() && fl_.v[i].allFinite() && fl_.a[i].allFinite() && std::isfinite(fl_.rho[i]) &&
+                      std::isfinite(fl_.drho[i]) && r >= mdl_.rho_ratio_min && r <= mdl_.rho_ratio_max;
+      if (!ok && i < first) first = i;
     }
-    const double e = fl_.eps.empty() ? 1.0 : fl_.eps[i];
-    const double r = fl_.rho[i] / (e * mdl_.rho0);
-    if (r < mdl_.rho_ratio_min || r > mdl_.rho_ratio_max) {
-      bad = static_cast<std::int64_t>(i);
-      why = 2;
+    if (first < n) {
+      bad = first;
+      const std::size_t i = static_cast<std::size_t>(first);
+      why = (!fl_.x[i].allFinite() || !fl_.v[i].allFinite() || !fl_.a[i].allFinite() || !std::isfinite(fl_.rho[i]) ||
+             !std::isfinite(fl_.drho[i])) ? 1 : 2;
     }
   }
   if (bad >= 0) {
@@ -872,7 +883,7 @@ void Solver::check_state() {
   if (!lost_f.empty()) { remove(Phase::Fluid, lost_f.size(), lost_f.data()); lost_[0] += lost_f.size(); }
   if (!lost_g.empty()) { remove(Phase::Grain, lost_g.size(), lost_g.data()); lost_[1] += lost_g.size(); }
   // time step collapse
-  if (nstep_ > 0 && dt_first_ > 0) {
+  if (mdl_.adjust_dt && nstep_ > 0 && dt_first_ > 0) {  // (a fixed step cannot collapse)
     std::string lim;
     const double dt = stable_dt(&lim);
     if (mdl_.adjust_dt && dt < mdl_.dt_collapse * dt_first_) {

@@ -90,12 +90,16 @@ void Solver::stage_fluid_pack() {
   const std::size_t nc = p.cand.size();
   const Vec3 L = box_.length();
   p.pos.resize(nc);
-  for (std::size_t c = 0; c < nc; ++c) {
-    const PackSource& s = p.cand[c];
-    const Vec3& x0 = s.src >= 0 ? fl_.x[s.src] : wl_.x[-1 - s.src];
-    p.pos[c] = x0 + Vec3(s.shift[0] * L[0], s.shift[1] * L[1], s.shift[2] * L[2]);
+  {
+    const std::int64_t ncc = static_cast<std::int64_t>(nc);
+#pragma omp parallel for schedule(static) num_threads(nc > 16384 ? nt : 1)
+    for (std::int64_t c = 0; c < ncc; ++c) {
+      const PackSource& s = p.cand[c];
+      const Vec3& x0 = s.src >= 0 ? fl_.x[s.src] : wl_.x[-1 - s.src];
+      p.pos[c] = x0 + Vec3(s.shift[0] * L[0], s.shift[1] * L[1], s.shift[2] * L[2]);
+    }
   }
-  p.grid.build(p.pos, range, p.order, 2);
+  p.grid.build(p.pos, range, p.order, 2, nt);
   auto rs = [nc](std::vector<double>& v) { v.resize(nc); };
   rs(p.x); rs(p.y); rs(p.z); rs(p.vx); rs(p.vy); rs(p.vz); rs(p.m); rs(p.rho); rs(p.h); rs(p.P);
   rs(p.ih); rs(p.hh4); rs(p.irho);
