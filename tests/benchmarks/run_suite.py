@@ -68,8 +68,17 @@ class Suite:
         return max(5, int(round(n * self.a.scale)))
 
     # ---- processes -------------------------------------------------------------------------
-    def run(self, cmd, env=None, cwd=None, label=""):
-        """Run a command (list, or str for the shell), log it, return (rc, stdout+stderr, wall)."""
+    def run(self, cmd, env=None, cwd=None, label="", measure=False):
+        """Run a command (list, or str for the shell), log it, return (rc, stdout+stderr, wall).
+        measure: a measured configuration; with --repeat N it runs N times and the fastest
+        successful run (by wall time: setup is the same each time) is returned."""
+        if measure and self.a.repeat > 1:
+            best = None
+            for i in range(self.a.repeat):
+                r = self.run(cmd, env=env, cwd=cwd, label=f"{label} (run {i + 1}/{self.a.repeat})")
+                if r[0] == 0 and (best is None or r[2] < best[2]):
+                    best = r
+            return best if best is not None else r
         e = dict(os.environ)
         if env:
             e.update(env)
@@ -230,7 +239,7 @@ class Suite:
                 for th in (1, 2):
                     rc, out, _ = self.run([self.bench("bench_dambreak"), f"dx={dx}", f"steps={s_sph}", f"threads={th}",
                                            f"mode={mode}", "warmup=3"], env={"OMP_NUM_THREADS": str(th)},
-                                          label=f"sphdem {mode} dx={dx} {th}t")
+                                          label=f"sphdem {mode} dx={dx} {th}t", measure=True)
                     r = self.result(out)
                     code = f"sphdem {mode}"
                     if rc != 0 or not r:
@@ -270,7 +279,7 @@ class Suite:
                 rss = os.path.join(self.work, f"pysph_dx{dx}_{th}t.rss")
                 rc, out, _ = self.run(["/usr/bin/time", "-f", "%M", "-o", rss, PY, "-m", "pysph.examples.dam_break_3d",
                                        "--dx", str(dx), "--max-steps", str(s_py), "--disable-output", "--openmp", "-d", d],
-                                      env={"OMP_NUM_THREADS": str(th)}, label=f"PySPH dx={dx} {th}t")
+                                      env={"OMP_NUM_THREADS": str(th)}, label=f"PySPH dx={dx} {th}t", measure=True)
                 m_f = re.search(r"^\s*fluid:\s*(\d+)", out, re.M)
                 m_t = re.search(r"^\s*Total:\s*(\d+)", out, re.M)
                 m_r = re.search(r"Run took:\s*([0-9.eE+-]+)", out)
@@ -310,7 +319,7 @@ class Suite:
             q = " ".join("'" + a.replace("'", "'\\''") + "'" for a in args)
             cmd = ["mpirun", "--allow-run-as-root", "--bind-to", "core", "-np", str(ranks), "sh", "-c",
                    f'exec /usr/bin/time -f %M -o {rssbase}.$OMPI_COMM_WORLD_RANK {q}']
-        rc, out, _ = self.run(cmd, env={"OMP_NUM_THREADS": "1"}, label=f"{code} {size} {ranks} rank(s)")
+        rc, out, _ = self.run(cmd, env={"OMP_NUM_THREADS": "1"}, label=f"{code} {size} {ranks} rank(s)", measure=True)
         loops = re.findall(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", out)
         if rc != 0 or not loops:
             self.fail_row(part, size, code, ranks, f"failed (exit {rc})")
@@ -364,7 +373,7 @@ class Suite:
                 for th in (1, 2):
                     rc, out, _ = self.run([self.bench("bench_settle"), f"nx={nx}", f"ny={ny}", f"nz={nz}", f"nrun={nrun}",
                                            f"threads={th}", f"load={ck}", "warmup=20"], env={"OMP_NUM_THREADS": str(th)},
-                                          label=f"sphdem settled bed {size} {th}t")
+                                          label=f"sphdem settled bed {size} {th}t", measure=True)
                     r = self.result(out)
                     if rc != 0 or not r:
                         self.fail_row("settle", size, "sphdem", th, f"failed (exit {rc})")
@@ -420,7 +429,8 @@ class Suite:
             return
         for th in (1, 2):
             rc, out, _ = self.run([self.bench("bench_coupled"), f"case={case}", f"steps={steps}", "warmup=3",
-                                   f"threads={th}"], env={"OMP_NUM_THREADS": str(th)}, label=f"sphdem coupled {th}t")
+                                   f"threads={th}"], env={"OMP_NUM_THREADS": str(th)}, label=f"sphdem coupled {th}t",
+                                  measure=True)
             r = self.result(out)
             if rc != 0 or not r:
                 self.fail_row("coupled", size, "sphdem", th, f"failed (exit {rc})")
@@ -612,6 +622,9 @@ def main():
     ap.add_argument("--keep-work", action="store_true")
     ap.add_argument("--no-build", action="store_true", help="do not build the benchmark programs first")
     ap.add_argument("--note", default="", help="a line added to the header")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="run each measured configuration N times and keep the fastest (a shared or virtual "
+                         "machine whose speed varies between runs) [1]")
     ap.add_argument("--settle-threads", type=int, default=2, help="threads of sphdem's (unmeasured) settle phase [2]")
     ap.add_argument("--scale", type=float, default=1.0,
                     help="multiply every measured step count (not the settle phase) by this factor [1]")
@@ -709,6 +722,8 @@ def main():
     if loaded:
         hdr.append("MEASURED ON A LOADED MACHINE: other processes were using the CPUs; absolute rates are low, "
                    "ratios from the same run less affected")
+    if a.repeat > 1:
+        hdr.append(f"repeats: each measured configuration ran {a.repeat} times; the table shows the fastest run (--repeat {a.repeat})")
     if a.note:
         hdr.append("note: " + a.note)
     hdr.append("columns: Mp-steps/s = particles x steps / loop time (fluid particles for the dam break, grains for the "
