@@ -719,6 +719,16 @@ void permute(std::vector<T>& v, const std::vector<std::int32_t>& order) {
   std::vector<T> tmp;
   permute(v, order, tmp);
 }
+// The same through a scratch vector that is kept (and may be longer): the result is copied back,
+// so v keeps its buffer and the scratch its length.
+template <class T>
+void permute_via(std::vector<T>& v, const std::vector<std::int32_t>& order, std::vector<T>& scratch) {
+  if (v.empty()) return;
+  if (scratch.size() < v.size()) scratch.resize(v.size());
+  const std::size_t n = order.size();
+  for (std::size_t i = 0; i < n; ++i) scratch[i] = v[order[i]];
+  std::copy(scratch.begin(), scratch.begin() + static_cast<std::ptrdiff_t>(n), v.begin());
+}
 }  // namespace
 
 void Solver::sort_particles() {
@@ -731,12 +741,20 @@ void Solver::sort_particles() {
   if (!fl_.x.empty()) {
     double hmax = 0;
     for (std::size_t i = 0; i < fl_.size(); ++i) hmax = std::max(hmax, mdl_.hfac * std::cbrt(fl_.m[i] / fl_.rho[i]));
-    std::vector<std::int32_t> order;
-    sort_set(fl_.x, 2 * hmax, order);
-    permute(fl_.id, order); permute(fl_.x, order); permute(fl_.v, order); permute(fl_.a, order);
-    permute(fl_.m, order); permute(fl_.rho, order); permute(fl_.drho, order); permute(fl_.h, order);
-    permute(fl_.P, order); permute(fl_.omega, order); permute(fl_.eps, order); permute(fl_.grad_eps, order); permute(fl_.a_pv, order);
-    permute(fl_.f_ext, order); permute(fl_.f_cpl, order);
+    // The fluid's neighbour packing is rebuilt from scratch after a re-sort, so its grid, order and
+    // scratch arrays serve as the sort's scratch: no new buffers (the peak memory of a large run
+    // was set by the re-sort's copies).
+    FluidPacked& p = fp_;
+    p.grid.build(fl_.x, 2 * hmax, p.order, 1, resolve_threads(mdl_.threads));
+    const std::vector<std::int32_t>& order = p.order;
+    permute(fl_.id, order);  // (no 64-bit scratch to borrow)
+    std::vector<Vec3>& sv = p.pos;
+    std::vector<double>& sd = p.ih;
+    permute_via(fl_.x, order, sv); permute_via(fl_.v, order, sv); permute_via(fl_.a, order, sv);
+    permute_via(fl_.m, order, sd); permute_via(fl_.rho, order, sd); permute_via(fl_.drho, order, sd);
+    permute_via(fl_.h, order, sd); permute_via(fl_.P, order, sd); permute_via(fl_.omega, order, sd);
+    permute_via(fl_.eps, order, sd); permute_via(fl_.grad_eps, order, sv); permute_via(fl_.a_pv, order, sv);
+    permute_via(fl_.f_ext, order, sv); permute_via(fl_.f_cpl, order, sv);
   }
   if (!gr_.x.empty()) {
     double dmax = 0;
