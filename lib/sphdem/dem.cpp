@@ -24,7 +24,7 @@ void Solver::pack_grains(GrainPacked& g, double range) {
   g.pos.resize(nc);
   {
     const std::int64_t ncc = static_cast<std::int64_t>(nc);
-#pragma omp parallel for schedule(static) num_threads(nc > 16384 ? nt : 1)
+#pragma omp parallel for schedule(static) num_threads(threads_for(ncc, nt))
     for (std::int64_t c = 0; c < ncc; ++c) {
       const PackSource& s = g.cand[c];
       g.pos[c] = gr_.x[s.src] + Vec3(s.shift[0] * L[0], s.shift[1] * L[1], s.shift[2] * L[2]);
@@ -151,8 +151,7 @@ void Solver::contacts_loop() {
   const double dt = contact_dt_;  // slip accumulates over the time the grains moved
   const double dt_roll = dt_pending_;
   double omax = 0.0;
-  double rmax = 0.0;
-  for (double d : gr_.d) rmax = std::max(rmax, 0.5 * d);
+  const double rmax = 0.5 * g.range;  // the contact grid's range is the largest diameter
   if (static_cast<int>(scratch_.size()) < nt) scratch_.resize(nt);
   const double *__restrict GX = g.x.data(), *__restrict GY = g.y.data(), *__restrict GZ = g.z.data();
 #pragma omp parallel num_threads(nt) reduction(max : omax)
@@ -168,7 +167,7 @@ void Solver::contacts_loop() {
     // rotation: the slip velocity at the contact uses the step's mid-point velocities (those that
     // moved the grains), the same on both sides of a pair.
     // The springs are updated in place: each contact found now takes its spring from the grain's
-    // list (found[] marks it) or appends a new one; springs whose contact ended are dropped after
+    // list (nb.flag marks it) or appends a new one; springs whose contact ended are dropped after
     // the search. No allocation once the lists are warm.
     std::vector<ContactHistory>* hist = nullptr;
     std::size_t nold = 0;

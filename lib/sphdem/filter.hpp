@@ -38,7 +38,9 @@ inline int filter_range(const double* __restrict x, const double* __restrict y, 
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + n), _mm256_maskz_compress_epi32(m, ids));
     n += __builtin_popcount(static_cast<unsigned>(m));
   }
-  if (k < e) {  // the last 1..7 candidates: masked loads (no scalar tail; a range holds ~11)
+  // the last 1..7 candidates: masked loads (no scalar tail; a range holds ~11). A separate step
+  // rather than a mask in every iteration: that form measured 4 % slower on the dam break.
+  if (k < e) {
     const __mmask8 lm = static_cast<__mmask8>((1u << (e - k)) - 1u);
     const __m512d dx = _mm512_sub_pd(vxa, _mm512_maskz_loadu_pd(lm, x + k));
     const __m512d dy = _mm512_sub_pd(vya, _mm512_maskz_loadu_pd(lm, y + k));

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "error.hpp"
+#include "parallel.hpp"
 
 namespace sphdem {
 
@@ -20,7 +21,7 @@ void CellGrid::build(const std::vector<Vec3>& pos, double range,
     return;
   }
   const std::int64_t ni = static_cast<std::int64_t>(n);
-  if (n < 16384) nt = 1;  // a parallel region costs microseconds
+  nt = threads_for(ni, nt);
   double l0 = pos[0][0], l1 = pos[0][1], l2 = pos[0][2], h0 = l0, h1 = l1, h2 = l2;
   int nonfinite = 0;
 #pragma omp parallel for schedule(static) num_threads(nt) reduction(min : l0, l1, l2) reduction(max : h0, h1, h2) reduction(| : nonfinite)

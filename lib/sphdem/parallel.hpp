@@ -14,6 +14,9 @@ inline int resolve_threads(int requested) {
   return 1;
 #endif
 }
+// Threads for a light loop over n elements (a copy, a scan): below a few thousand elements a
+// parallel region costs more than it saves, so such loops stay on one thread.
+inline int threads_for(long long n, int nt) { return n < 16384 ? 1 : nt; }
 inline int omp_thread() {
 #ifdef _OPENMP
   return omp_get_thread_num();

@@ -512,7 +512,7 @@ double Solver::stable_dt(std::string* limiter) const {
   if (eff_.fluid && !fl_.h.empty()) {
     double hmin = 1e300, amax_ratio = 0;  // max |a|/h
     const std::int64_t nf = static_cast<std::int64_t>(fl_.size());
-    const int nt = nf > 16384 ? resolve_threads(mdl_.threads) : 1;
+    const int nt = threads_for(nf, resolve_threads(mdl_.threads));
 #pragma omp parallel for schedule(static) num_threads(nt) reduction(min : hmin) reduction(max : amax_ratio)
     for (std::int64_t i = 0; i < nf; ++i) {
       hmin = std::min(hmin, fl_.h[i]);
@@ -707,20 +707,8 @@ void Solver::wrap_periodic() {
 }
 
 namespace {
-template <class T>
-void permute(std::vector<T>& v, const std::vector<std::int32_t>& order, std::vector<T>& tmp) {
-  if (v.empty()) return;
-  tmp.resize(v.size());
-  for (std::size_t i = 0; i < order.size(); ++i) tmp[i] = v[order[i]];
-  v.swap(tmp);
-}
-template <class T>
-void permute(std::vector<T>& v, const std::vector<std::int32_t>& order) {
-  std::vector<T> tmp;
-  permute(v, order, tmp);
-}
-// The same through a scratch vector that is kept (and may be longer): the result is copied back,
-// so v keeps its buffer and the scratch its length.
+// v[i] = v[order[i]] through a scratch vector (which may be longer than v and keeps its length);
+// the result is copied back, so v keeps its buffer.
 template <class T>
 void permute_via(std::vector<T>& v, const std::vector<std::int32_t>& order, std::vector<T>& scratch) {
   if (v.empty()) return;
@@ -729,15 +717,19 @@ void permute_via(std::vector<T>& v, const std::vector<std::int32_t>& order, std:
   for (std::size_t i = 0; i < n; ++i) scratch[i] = v[order[i]];
   std::copy(scratch.begin(), scratch.begin() + static_cast<std::ptrdiff_t>(n), v.begin());
 }
+// The same into a new buffer (the elements are moved: the grains' spring lists are not copied).
+template <class T>
+void permute(std::vector<T>& v, const std::vector<std::int32_t>& order) {
+  if (v.empty()) return;
+  std::vector<T> tmp(order.size());
+  for (std::size_t i = 0; i < order.size(); ++i) tmp[i] = std::move(v[order[i]]);
+  v.swap(tmp);
+}
 }  // namespace
 
 void Solver::sort_particles() {
   ScopedTimer tm(prof_["sort"]);
   // Cell key from the current state only (so a restart sorts identically).
-  auto sort_set = [&](const std::vector<Vec3>& x, double cell, std::vector<std::int32_t>& order) {
-    CellGrid g;
-    g.build(x, cell, order);
-  };
   if (!fl_.x.empty()) {
     double hmax = 0;
     for (std::size_t i = 0; i < fl_.size(); ++i) hmax = std::max(hmax, mdl_.hfac * std::cbrt(fl_.m[i] / fl_.rho[i]));
@@ -760,7 +752,8 @@ void Solver::sort_particles() {
     double dmax = 0;
     for (double d : gr_.d) dmax = std::max(dmax, d);
     std::vector<std::int32_t> order;
-    sort_set(gr_.x, dmax, order);
+    CellGrid g;
+    g.build(gr_.x, dmax, order);
     permute(gr_.id, order); permute(gr_.x, order); permute(gr_.v, order); permute(gr_.a, order);
     permute(gr_.d, order); permute(gr_.m, order); permute(gr_.rho_p, order);
     permute(gr_.f_contact, order); permute(gr_.f_fluid, order); permute(gr_.f_drag, order);
@@ -780,7 +773,7 @@ void par_copy(std::vector<T>& dst, const std::vector<T>& src, int nt) {
   const std::int64_t n = static_cast<std::int64_t>(src.size());
   T* __restrict d = dst.data();
   const T* __restrict s = src.data();
-  if (n < 16384 || nt < 2) {  // small sets: a parallel region costs microseconds
+  if (threads_for(n, nt) < 2) {
     std::copy(s, s + n, d);
     return;
   }
@@ -830,22 +823,23 @@ void Solver::check_state() {
   {
     // the first particle (lowest index) that fails, found by all threads
     const std::int64_t n = static_cast<std::int64_t>(nf);
-    const int nt = n > 16384 ? resolve_threads(mdl_.threads) : 1;
+    const int nt = threads_for(n, resolve_threads(mdl_.threads));
     std::int64_t first = n;
     const bool has_eps = !fl_.eps.empty();
+    auto finite = [&](std::int64_t i) {
+      return fl_.x[i].allFinite() && fl_.v[i].allFinite() && fl_.a[i].allFinite() && std::isfinite(fl_.rho[i]) &&
+             std::isfinite(fl_.drho[i]);
+    };
 #pragma omp parallel for schedule(static) num_threads(nt) reduction(min : first)
     for (std::int64_t i = 0; i < n; ++i) {
       const double e = has_eps ? fl_.eps[i] : 1.0;
       const double r = fl_.rho[i] / (e * mdl_.rho0);
-      const bool ok = fl_.x[i].allFinite() && fl_.v[i].allFinite() && fl_.a[i].allFinite() && std::isfinite(fl_.rho[i]) &&
-                      std::isfinite(fl_.drho[i]) && r >= mdl_.rho_ratio_min && r <= mdl_.rho_ratio_max;
+      const bool ok = finite(i) && r >= mdl_.rho_ratio_min && r <= mdl_.rho_ratio_max;
       if (!ok && i < first) first = i;
     }
     if (first < n) {
       bad = first;
-      const std::size_t i = static_cast<std::size_t>(first);
-      why = (!fl_.x[i].allFinite() || !fl_.v[i].allFinite() || !fl_.a[i].allFinite() || !std::isfinite(fl_.rho[i]) ||
-             !std::isfinite(fl_.drho[i])) ? 1 : 2;
+      why = finite(first) ? 2 : 1;
     }
   }
   if (bad >= 0) {
@@ -904,7 +898,7 @@ void Solver::check_state() {
   if (mdl_.adjust_dt && nstep_ > 0 && dt_first_ > 0) {  // (a fixed step cannot collapse)
     std::string lim;
     const double dt = stable_dt(&lim);
-    if (mdl_.adjust_dt && dt < mdl_.dt_collapse * dt_first_) {
+    if (dt < mdl_.dt_collapse * dt_first_) {
       std::ostringstream o;
       o << "t = " << t_ << ", step " << nstep_ << ": the time step collapsed to " << dt << " s (limited by '" << lim
         << "'), below " << mdl_.dt_collapse << " x the first step's " << dt_first_ << " s";

@@ -92,7 +92,7 @@ void Solver::stage_fluid_pack() {
   p.pos.resize(nc);
   {
     const std::int64_t ncc = static_cast<std::int64_t>(nc);
-#pragma omp parallel for schedule(static) num_threads(nc > 16384 ? nt : 1)
+#pragma omp parallel for schedule(static) num_threads(threads_for(ncc, nt))
     for (std::int64_t c = 0; c < ncc; ++c) {
       const PackSource& s = p.cand[c];
       const Vec3& x0 = s.src >= 0 ? fl_.x[s.src] : wl_.x[-1 - s.src];
