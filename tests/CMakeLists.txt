@@ -72,6 +72,7 @@ sphdem_core_test(c211-momentum)
 sphdem_core_test(c212-grain-only)
 sphdem_core_test(c213-effects)
 sphdem_core_test(c214-dem-models)
+sphdem_core_test(c216-contact-list)
 sphdem_core_test(c215-coupling-models)
 
 sphdem_validation_test(v300-hydrostatic)

@@ -35,32 +35,115 @@ void Solver::pack_grains(GrainPacked& g, double range) {
   rs(g.x); rs(g.y); rs(g.z); rs(g.vx); rs(g.vy); rs(g.vz); rs(g.d); rs(g.m); rs(g.V);
   g.src.resize(nc);
   g.owned_slot.resize(n);
-  const double half = grain_half();
-  const bool moving = t_ >= mdl_.release_time;
   const std::int64_t nci = static_cast<std::int64_t>(nc);
 #pragma omp parallel for schedule(static) num_threads(nt)
   for (std::int64_t s = 0; s < nci; ++s) {
     const std::int32_t c = g.order[s];
     const std::int32_t i = g.cand[c].src;
-    g.x[s] = g.pos[c][0];
-    g.y[s] = g.pos[c][1];
-    g.z[s] = g.pos[c][2];
-    const Vec3 v = moving ? Vec3(gr_.v[i] + half * gr_.a[i]) : Vec3::Zero();
-    g.vx[s] = v[0];
-    g.vy[s] = v[1];
-    g.vz[s] = v[2];
     g.d[s] = gr_.d[i];
     g.m[s] = gr_.m[i];
     g.V[s] = kPi * gr_.d[i] * gr_.d[i] * gr_.d[i] / 6.0;
     g.src[s] = i;
     if (static_cast<std::size_t>(c) < n) g.owned_slot[i] = static_cast<std::int32_t>(s);
   }
+  fill_grain_slots(g);
+}
+
+// Positions (images shifted by their periodic lengths) and mid-step velocities of the packed slots,
+// in the slot order of the last packing: every step, also when the contact list is reused.
+void Solver::fill_grain_slots(GrainPacked& g) {
+  const int nt = resolve_threads(mdl_.threads);
+  const Vec3 L = box_.length();
+  const double half = grain_half();
+  const bool moving = t_ >= mdl_.release_time;
+  const std::int64_t nci = static_cast<std::int64_t>(g.src.size());
+#pragma omp parallel for schedule(static) num_threads(threads_for(nci, nt))
+  for (std::int64_t s = 0; s < nci; ++s) {
+    const PackSource& c = g.cand[g.order[s]];
+    const std::int32_t i = c.src;
+    const Vec3 x = gr_.x[i] + Vec3(c.shift[0] * L[0], c.shift[1] * L[1], c.shift[2] * L[2]);
+    g.x[s] = x[0];
+    g.y[s] = x[1];
+    g.z[s] = x[2];
+    const Vec3 v = moving ? Vec3(gr_.v[i] + half * gr_.a[i]) : Vec3::Zero();
+    g.vx[s] = v[0];
+    g.vy[s] = v[1];
+    g.vz[s] = v[2];
+  }
+}
+
+// The contacts' packing and Verlet list: reused (positions and velocities refreshed) while every
+// grain is within skin/2 of where it was at the last build, so that no pair closer than
+// r_i + r_j now can be missing from it; a grain that crossed a periodic face has moved by a box
+// length and forces the rebuild, as does any change of the grains' indices or sizes.
+void Solver::update_contact_pack(double dmax) {
+  ContactList& cl = cl_;
+  const std::int64_t n = static_cast<std::int64_t>(gr_.size());
+  const int nt = resolve_threads(mdl_.threads);
+  const double skin = mdl_.contact_skin * dmax;
+  bool reuse = skin > 0 && cl.valid && cl.gen == grain_gen_ && cl.dmax == dmax && cl.skin == skin &&
+               static_cast<std::int64_t>(cl.x_ref.size()) == n;
+  if (reuse) {
+    double m2 = 0;
+#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt)) reduction(max : m2)
+    for (std::int64_t i = 0; i < n; ++i) m2 = std::max(m2, (gr_.x[i] - cl.x_ref[i]).squaredNorm());
+    reuse = m2 <= 0.25 * skin * skin;
+  }
+  GrainPacked& g = gpc_;
+  if (reuse) {
+    fill_grain_slots(g);
+    return;
+  }
+  pack_grains(g, dmax + skin);
+  ++cl.builds;
+  cl.dmax = dmax;
+  cl.skin = skin;
+  cl.gen = grain_gen_;
+  cl.x_ref = gr_.x;
+  cl.start.assign(static_cast<std::size_t>(n) + 1, 0);
+  if (static_cast<int>(scratch_.size()) < nt) scratch_.resize(nt);
+  const double *__restrict GX = g.x.data(), *__restrict GY = g.y.data(), *__restrict GZ = g.z.data();
+  // two passes over the grid (count, then fill), each grain's partners in slot order
+  for (int pass = 0; pass < 2; ++pass) {
+#pragma omp parallel num_threads(nt)
+    {
+      NeighbourScratch& nb = scratch(omp_thread());
+#pragma omp for schedule(dynamic, 64)
+      for (std::int64_t i = 0; i < n; ++i) {
+        const std::int32_t si = g.owned_slot[i];
+        const double xi = g.x[si], yi = g.y[si], zi = g.z[si], ri = 0.5 * g.d[si];
+        const double cr = ri + 0.5 * dmax + skin;
+        int cnt = 0;
+        g.grid.for_ranges(Vec3(xi, yi, zi), [&](std::int32_t b, std::int32_t en) {
+          nb.ensure(cnt + (en - b));
+          cnt = filter_range_const(GX, GY, GZ, b, en, xi, yi, zi, cr * cr, nb.idx.data(), cnt);
+        });
+        std::int32_t* out = pass == 1 ? cl.slot.data() + cl.start[i] : nullptr;
+        std::int32_t k = 0;
+        for (int c = 0; c < cnt; ++c) {
+          const std::int32_t s = nb.idx[c];
+          if (s == si) continue;
+          const double dx = xi - GX[s], dy = yi - GY[s], dz = zi - GZ[s];
+          const double reach = ri + 0.5 * g.d[s] + skin;
+          if (dx * dx + dy * dy + dz * dz >= reach * reach) continue;
+          if (out) out[k] = s;
+          ++k;
+        }
+        if (pass == 0) cl.start[i + 1] = k;
+      }
+    }
+    if (pass == 0) {
+      for (std::int64_t i = 0; i < n; ++i) cl.start[i + 1] += cl.start[i];
+      cl.slot.resize(static_cast<std::size_t>(cl.start[n]));
+    }
+  }
+  cl.valid = true;
 }
 
 void Solver::stage_grain_pack() {
   double dmax = 0;
   for (double d : gr_.d) dmax = std::max(dmax, d);
-  if (eff_.contacts) pack_grains(gpc_, dmax);
+  if (eff_.contacts) update_contact_pack(dmax);
   if (eff_.coupling) {
     double hc = mdl_.hc;
     if (!mdl_.hc_constant) {
@@ -151,7 +234,6 @@ void Solver::contacts_loop() {
   const double dt = contact_dt_;  // slip accumulates over the time the grains moved
   const double dt_roll = dt_pending_;
   double omax = 0.0;
-  const double rmax = 0.5 * g.range;  // the contact grid's range is the largest diameter
   if (static_cast<int>(scratch_.size()) < nt) scratch_.resize(nt);
   const double *__restrict GX = g.x.data(), *__restrict GY = g.y.data(), *__restrict GZ = g.z.data();
 #pragma omp parallel num_threads(nt) reduction(max : omax)
@@ -216,16 +298,10 @@ void Solver::contacts_loop() {
         }
       }
     };
-    // candidates within ri + rmax (vectorised), then the exact test r < ri + rj
-    const double cr = ri + rmax;
-    int cnt = 0;
-    g.grid.for_ranges(xi, [&](std::int32_t b, std::int32_t en) {
-      nb.ensure(cnt + (en - b));
-      cnt = filter_range_const(GX, GY, GZ, b, en, xi[0], xi[1], xi[2], cr * cr, nb.idx.data(), cnt);
-    });
-    for (int c = 0; c < cnt; ++c) {
-      const std::int32_t s = nb.idx[c];
-      if (s == si) continue;
+    // the partners of the contact list, then the exact test r < ri + rj
+    const std::int32_t* __restrict lst = cl_.slot.data();
+    for (std::int32_t c = cl_.start[i], ce = cl_.start[i + 1]; c < ce; ++c) {
+      const std::int32_t s = lst[c];
       const Vec3 rij(xi[0] - GX[s], xi[1] - GY[s], xi[2] - GZ[s]);
       const double rs = 0.5 * g.d[s];
       const double sum_r = ri + rs;
@@ -307,7 +383,7 @@ void Solver::dem_substeps(double dt) {
     dt_pending_ = ds;
     contact_dt_ = ds;
     grains_done_ = false;
-    pack_grains(gpc_, dmax);
+    update_contact_pack(dmax);
     stage_contacts();
 #pragma omp parallel for schedule(static) num_threads(nt)
     for (std::int64_t j = 0; j < n; ++j) {

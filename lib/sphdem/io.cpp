@@ -424,6 +424,7 @@ void Solver::read_locked(const std::string& path) {
   fl_ = std::move(fl);
   wl_ = std::move(wl);
   gr_ = std::move(gr);
+  ++grain_gen_;
   auto next = [](const std::vector<Index>& id) { Index m = -1; for (auto i : id) m = std::max(m, i); return m + 1; };
   next_id_[0] = next(fl_.id);
   next_id_[1] = next(gr_.id);

@@ -306,6 +306,9 @@ std::vector<ParamSpec> build_specs() {
                 "keep the last good state in memory so that a blow-up can write it"));
   v.push_back(I("system/sphSchemes/parallel/threads", "0", 0, 4096, "core",
                 "OpenMP threads for this solver (0: the OpenMP default)"));
+  v.push_back(R("system/sphSchemes/parallel/contactSkin", D0, "-", "0.1", 0, 10, "contacts",
+                "the grains' contact list holds the pairs closer than r_i + r_j + contactSkin d_max and is "
+                "rebuilt once a grain has moved by half that skin (0: searched every step)"));
   v.push_back(I("system/sphSchemes/parallel/sortInterval", "20", 1, 1e9, "core",
                 "re-sort particles in cell order every this many steps (memory locality)"));
   // ---- system/controlDict: the run ------------------------------------------------------------

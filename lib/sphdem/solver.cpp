@@ -112,6 +112,7 @@ Index Solver::add_grains(std::size_t n, const double* x, const double* v, const 
     if (!(ri > 0) || !std::isfinite(ri)) throw Error(Status::SPHDEM_ERR_RANGE, "grain " + std::to_string(i) + ": density must be positive");
   }
   const Index first = next_id_[1];
+  ++grain_gen_;  // the contact list no longer covers every grain
   for (std::size_t i = 0; i < n; ++i) {
     const double di = d ? d[i] : d0, ri = rho_p ? rho_p[i] : r0;
     gr_.id.push_back(next_id_[1]++);
@@ -175,6 +176,7 @@ std::size_t Solver::remove(Phase ph, std::size_t n, const Index* ids) {
   } else if (ph == Phase::Grain) {
     auto k = mark(gr_.id);
     removed = std::count(k.begin(), k.end(), 1);
+    ++grain_gen_;
     erase_marked(gr_.id, k); erase_marked(gr_.x, k); erase_marked(gr_.v, k); erase_marked(gr_.a, k);
     erase_marked(gr_.d, k); erase_marked(gr_.m, k); erase_marked(gr_.rho_p, k);
     erase_marked(gr_.f_contact, k); erase_marked(gr_.f_fluid, k); erase_marked(gr_.f_drag, k);
@@ -270,6 +272,7 @@ void Solver::resolve_model() {
   m.backup = p.boolean("system/sphSchemes/guard/backup");
   m.threads = static_cast<int>(p.integer("system/sphSchemes/parallel/threads"));
   m.sort_interval = static_cast<int>(p.integer("system/sphSchemes/parallel/sortInterval"));
+  m.contact_skin = p.real("system/sphSchemes/parallel/contactSkin");
   if (eff_.gravity) m.g = p.vector("constant/g/value"); else m.g = Vec3::Zero();
   if (eff_.fluid) {
     m.kernel = p.word("system/sphSchemes/kernel") == "cubicSpline" ? KernelType::CubicSpline : KernelType::WendlandC2;
@@ -754,6 +757,7 @@ void Solver::sort_particles() {
     std::vector<std::int32_t> order;
     CellGrid g;
     g.build(gr_.x, dmax, order);
+    ++grain_gen_;  // the contact list is indexed by grain
     permute(gr_.id, order); permute(gr_.x, order); permute(gr_.v, order); permute(gr_.a, order);
     permute(gr_.d, order); permute(gr_.m, order); permute(gr_.rho_p, order);
     permute(gr_.f_contact, order); permute(gr_.f_fluid, order); permute(gr_.f_drag, order);
@@ -810,6 +814,7 @@ void Solver::restore_backup() {
   fl_.m.swap(backup_.fl.m); fl_.rho.swap(backup_.fl.rho); fl_.drho.swap(backup_.fl.drho);
   fl_.h.swap(backup_.fl.h); fl_.P.swap(backup_.fl.P); fl_.eps.swap(backup_.fl.eps);
   gr_ = backup_.gr;
+  ++grain_gen_;
   backup_.valid = false;
 }
 
@@ -1046,6 +1051,7 @@ void Solver::field_set(Phase ph, const std::string& n, const double* in) {
     else if (n == "density") get_s(fl_.rho, true);
     else throw Error(Status::SPHDEM_ERR_ARG, "fluid field '" + n + "' is derived and cannot be set");
   } else if (ph == Phase::Grain) {
+    if (n == "diameter" || n == "density") ++grain_gen_;  // the contact packing holds d and m
     if (n == "position") get_v(gr_.x);
     else if (n == "velocity") get_v(gr_.v);
     else if (n == "externalForce") get_v(gr_.f_ext);

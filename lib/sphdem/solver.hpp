@@ -76,6 +76,7 @@ struct Model {
   double rho_ratio_min = 0.7, rho_ratio_max = 1.4, dt_collapse = 1e-3;
   bool backup = true;
   int threads = 0, sort_interval = 20;
+  double contact_skin = 0.1;                      // contact list skin, a fraction of the largest diameter
   bool remove_lost = false;
 };
 
@@ -116,6 +117,7 @@ class Solver {
 
   double time() const { return t_; }
   long long step_count() const { return nstep_; }
+  long long contact_list_builds() const { return cl_.builds; }  // how often the contact list was rebuilt
   const StepInfo& last_step() const { return info_; }
   const Effects& effects() const { return eff_; }
   const Model& model() const { return mdl_; }
@@ -239,9 +241,23 @@ class Solver {
     CellGrid grid;
     double range = 0;
   };
-  GrainPacked gpc_;  // for contacts (cell ~ d)
+  GrainPacked gpc_;  // for contacts (cell ~ d + skin)
   GrainPacked gpk_;  // for coupling (cell ~ 2 h_c)
   void pack_grains(GrainPacked& g, double range);
+  void fill_grain_slots(GrainPacked& g);  // positions and velocities of the packed slots from gr_
+  // Verlet list of the contacts: per grain (CSR over gr_ order), the packed slots of gpc_ closer
+  // than r_i + r_j + skin when it was built; reused while no grain has moved by more than skin/2
+  // since then and the grains were not added, removed, re-ordered or resized (grain_gen_).
+  struct ContactList {
+    std::vector<std::int32_t> start, slot;
+    std::vector<Vec3> x_ref;
+    double dmax = 0, skin = 0;
+    std::uint64_t gen = 0;
+    bool valid = false;
+    long long builds = 0;
+  } cl_;
+  std::uint64_t grain_gen_ = 0;  // bumped whenever the grains' indices or sizes change
+  void update_contact_pack(double dmax);
   struct Backup {
     double t = 0;
     long long nstep = 0;

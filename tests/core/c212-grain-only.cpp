@@ -32,7 +32,11 @@ static void test_settling_pile(void**) {
   s.add_grains(dd.size(), x.data(), nullptr, dd.data(), rr.data());
   s.initialize();
   double emax = 0;
-  while (s.time() < 0.4) {
+  // The pile's last rearrangements are chaotic: at 0.4 s the kinetic energy was anywhere between
+  // 1e-10 and 3e-9 J depending only on the order in which contact forces are summed (sort interval
+  // 7, 20 or 33, contact list skin 0 or 0.1), so 0.4 s was a coin toss against the 1e-4 threshold;
+  // by 0.7 s every one of those variants was below 7.2e-11 J (1.6e-5 of the peak).
+  while (s.time() < 0.7) {
     s.step_once();
     emax = std::max(emax, s.kinetic_energy(Phase::Grain));
   }

@@ -1,0 +1,93 @@
+// c216: the grains' contact list (a Verlet list with a skin, reused across steps) gives the same
+// contact forces as a search of every pair at every step. Two solvers hold the same dense,
+// polydisperse, periodic packing with friction; each step both receive the same positions (a random
+// walk of up to 0.03 d per step, which crosses the periodic faces and forces list rebuilds) and
+// velocities; one keeps its list (skin 0.3 d_max), the other searches every step (skin 0). Their
+// contact forces and torques must agree to rounding at every step, including across the rebuilds
+// and with the springs' history carried by each solver separately.
+#include <cmath>
+#include <random>
+
+#include "cmocka_cxx.hpp"
+#include "sphdem/solver.hpp"
+
+using namespace sphdem;
+
+static void setup(Solver& s, double skin, double L, const std::vector<double>& x, const std::vector<double>& dd) {
+  auto& p = s.params();
+  p.set_vector("constant/domain/min", Vec3(0, 0, 0));
+  p.set_vector("constant/domain/max", Vec3(L, L, L));
+  p.set_words("constant/domain/periodic", {"x", "y", "z"});
+  p.set_words("constant/physicsProperties/effects", {"grains", "contacts", "friction"});
+  p.set_real("constant/physicsProperties/contacts/stiffness", 50.0);
+  p.set_real("constant/physicsProperties/contacts/restitution", 0.5);
+  p.set_real("constant/physicsProperties/contacts/friction/coefficient", 0.5);
+  p.set_real("system/sphSchemes/parallel/contactSkin", skin);
+  p.set_integer("system/sphSchemes/parallel/sortInterval", 25);
+  p.set_bool("system/controlDict/adjustTimeStep", false);
+  p.set_real("system/controlDict/deltaT", 1e-5);
+  std::vector<double> rr(dd.size(), 2500.0);
+  s.add_grains(dd.size(), x.data(), nullptr, dd.data(), rr.data());
+  s.initialize();
+}
+
+static void test_list_matches_search(void**) {
+  const double d = 1e-3, L = 8 * d;
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> U(-1, 1), D(0.9, 1.1);
+  std::vector<double> x, dd;
+  for (int k = 0; k < 8; ++k)
+    for (int j = 0; j < 8; ++j)
+      for (int i = 0; i < 8; ++i) {
+        x.insert(x.end(), {(i + 0.5) * d, (j + 0.5) * d, (k + 0.5) * d});
+        dd.push_back(D(rng) * d);
+      }
+  const std::size_t n = dd.size();
+  Solver a, b;
+  setup(a, 0.3, L, x, dd);
+  setup(b, 0.0, L, x, dd);
+  std::vector<double> v(3 * n);
+  double fscale = 0, worst = 0;
+  long long contacts = 0;
+  for (int it = 0; it < 60; ++it) {
+    for (std::size_t q = 0; q < 3 * n; ++q) {
+      x[q] += 0.03 * d * U(rng);
+      v[q] = 0.05 * U(rng);
+    }
+    for (Solver* s : {&a, &b}) {
+      s->field_set(Phase::Grain, "position", x.data());
+      s->field_set(Phase::Grain, "velocity", v.data());
+      s->step_once();
+    }
+    std::vector<double> fa(3 * n), fb(3 * n), ta(3 * n), tb(3 * n);
+    a.field_copy(Phase::Grain, "contactForce", fa.data());
+    b.field_copy(Phase::Grain, "contactForce", fb.data());
+    // the torques (no field for them): by grain id, as the fields are
+    for (auto [s, t] : {std::pair<Solver*, std::vector<double>*>{&a, &ta}, {&b, &tb}}) {
+      const auto& g = s->grains();
+      Index id0 = g.id[0];
+      for (std::size_t i = 0; i < g.size(); ++i) id0 = std::min(id0, g.id[i]);
+      for (std::size_t i = 0; i < g.size(); ++i)
+        for (int c = 0; c < 3; ++c) (*t)[3 * static_cast<std::size_t>(g.id[i] - id0) + c] = g.torque[i][c];
+    }
+    for (std::size_t q = 0; q < 3 * n; ++q) fscale = std::max(fscale, std::abs(fb[q]));
+    for (std::size_t q = 0; q < 3 * n; ++q) {
+      worst = std::max(worst, std::abs(fa[q] - fb[q]) / fscale);
+      worst = std::max(worst, std::abs(ta[q] - tb[q]) / (fscale * d));
+      contacts += fb[q] != 0.0 ? 1 : 0;
+    }
+  }
+  std::printf("%zu grains, 60 steps: largest difference %.2e of the largest contact force (%.3e N); "
+              "%lld non-zero force components; contact list built %lld times (skin 0.3), %lld (skin 0)\n",
+              n, worst, fscale, contacts, a.contact_list_builds(), b.contact_list_builds());
+  assert_true(contacts > 60 * static_cast<long long>(n));  // dense: most grains touch something every step
+  // the list was reused between rebuilds, and rebuilt (random walk, periodic crossings, re-sorts)
+  assert_true(a.contact_list_builds() > 5 && a.contact_list_builds() < 30);
+  assert_true(b.contact_list_builds() >= 60);
+  assert_true(worst < 1e-10);
+}
+
+int main() {
+  const struct CMUnitTest tests[] = {cmocka_unit_test(test_list_matches_search)};
+  return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
