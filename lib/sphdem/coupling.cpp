@@ -159,6 +159,7 @@ void interp_loop(Solver& S, int nt) {
 #pragma omp for schedule(dynamic, 16)
     for (std::int64_t j = 0; j < n; ++j) {
       const Vec3 xj = gr.x[j];
+      const double xj0 = xj[0], xj1 = xj[1], xj2 = xj[2];
       int cnt = 0;
       // candidates within 2 max(h_b, h_c): hh4 holds 4 h_b^2, the constant part is 4 h_c^2
       const double c4 = hc_const ? 4.0 * hc0 * hc0 : 0.0;
@@ -171,14 +172,15 @@ void interp_loop(Solver& S, int nt) {
       double spx = 0, spy = 0, spz = 0;
       // lift: curl u = sum_b V_b F (x_j - x_b) x (u_b - u_f), from sum V_b F r x u_b and sum V_b F r
       double cx = 0, cy = 0, cz = 0, gx = 0, gy = 0, gz = 0;
-#pragma omp simd reduction(+ : sV, sS, se, sux, suy, suz, sfx, sfy, sfz, spx, spy, spz, cx, cy, cz, gx, gy, gz)
+      // three loops, each with few enough sums for the compiler to vectorise it (one loop with all
+      // eighteen sums stayed scalar: 4.4 us per grain in the Rayleigh-Taylor case)
+#pragma omp simd reduction(+ : sV, se, sux, suy, suz, sfx, sfy, sfz)
       for (int q = 0; q < cnt; ++q) {
         const std::int32_t k = idx[q];
-        const double dx = xj[0] - X[k], dy = xj[1] - Y[k], dz = xj[2] - Z[k];
+        const double dx = xj0 - X[k], dy = xj1 - Y[k], dz = xj2 - Z[k];
         const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
         const double W = K::W_ih(r, IH[k]) * FM[k];  // walls are not fluid
-        const double Vb = M[k] * IRHO[k];
-        const double VW = Vb * W;
+        const double VW = M[k] * IRHO[k] * W;
         sV += VW;
         sux += VW * VX[k];
         suy += VW * VY[k];
@@ -188,8 +190,15 @@ void interp_loop(Solver& S, int nt) {
         sfx += mW * AX[k];
         sfy += mW * AY[k];
         sfz += mW * AZ[k];
+      }
+#pragma omp simd reduction(+ : sS, spx, spy, spz)
+      for (int q = 0; q < cnt; ++q) {
+        const std::int32_t k = idx[q];
+        const double dx = xj0 - X[k], dy = xj1 - Y[k], dz = xj2 - Z[k];
+        const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+        const double Vb = M[k] * IRHO[k];
         const double ihc = hc_const ? ihc0 : IH[k];
-        sS += Vb * (hc_const ? K::W_ih(r, ihc0) : W) * FM[k];
+        sS += Vb * K::W_ih(r, ihc) * FM[k];
         // the exact reaction of the fluid's P grad(eps)/rho term: V_j sum_b m_b P_b/rho_b F_bj (x_b - x_j)
         // walls included: their (Adami) pressure continues the field, so a grain near a wall feels
         // no truncated kernel; the wall takes its share of the reaction
@@ -197,8 +206,14 @@ void interp_loop(Solver& S, int nt) {
         spx -= fp * dx;
         spy -= fp * dy;
         spz -= fp * dz;
-        if constexpr (Lift) {
-          const double fv = Vb * K::F_ih(r, IH[k]) * FM[k];
+      }
+      if constexpr (Lift) {
+#pragma omp simd reduction(+ : cx, cy, cz, gx, gy, gz)
+        for (int q = 0; q < cnt; ++q) {
+          const std::int32_t k = idx[q];
+          const double dx = xj0 - X[k], dy = xj1 - Y[k], dz = xj2 - Z[k];
+          const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+          const double fv = M[k] * IRHO[k] * K::F_ih(r, IH[k]) * FM[k];
           cx += fv * (dy * VZ[k] - dz * VY[k]);
           cy += fv * (dz * VX[k] - dx * VZ[k]);
           cz += fv * (dx * VY[k] - dy * VX[k]);

@@ -140,6 +140,38 @@ void Solver::update_contact_pack(double dmax) {
   cl.valid = true;
 }
 
+// The grains are being re-sorted (new index i = old index order[i]): the contact list, its
+// reference positions and the packing's grain indices follow them, so that a re-sort does not force
+// a rebuild (on a settled bed the list would otherwise be rebuilt at every re-sort). Without a
+// valid list, the next step rebuilds it.
+void Solver::remap_contact_list(const std::vector<std::int32_t>& order) {
+  ContactList& cl = cl_;
+  const std::size_t n = order.size();
+  if (!(cl.valid && cl.gen == grain_gen_ && cl.x_ref.size() == n)) {
+    ++grain_gen_;
+    return;
+  }
+  GrainPacked& g = gpc_;
+  std::vector<std::int32_t> inv(n), owned(n), start(n + 1), slot(cl.slot.size());
+  std::vector<Vec3> xr(n);
+  for (std::size_t i = 0; i < n; ++i) inv[order[i]] = static_cast<std::int32_t>(i);
+  for (PackSource& c : g.cand) c.src = inv[c.src];
+  for (std::int32_t& s : g.src) s = inv[s];
+  start[0] = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int32_t o = order[i];
+    owned[i] = g.owned_slot[o];
+    xr[i] = cl.x_ref[o];
+    const std::int32_t b = cl.start[o], e = cl.start[o + 1];
+    std::copy(cl.slot.begin() + b, cl.slot.begin() + e, slot.begin() + start[i]);
+    start[i + 1] = start[i] + (e - b);
+  }
+  g.owned_slot.swap(owned);
+  cl.x_ref.swap(xr);
+  cl.start.swap(start);
+  cl.slot.swap(slot);
+}
+
 void Solver::stage_grain_pack() {
   double dmax = 0;
   for (double d : gr_.d) dmax = std::max(dmax, d);

@@ -757,7 +757,7 @@ void Solver::sort_particles() {
     std::vector<std::int32_t> order;
     CellGrid g;
     g.build(gr_.x, dmax, order);
-    ++grain_gen_;  // the contact list is indexed by grain
+    remap_contact_list(order);
     permute(gr_.id, order); permute(gr_.x, order); permute(gr_.v, order); permute(gr_.a, order);
     permute(gr_.d, order); permute(gr_.m, order); permute(gr_.rho_p, order);
     permute(gr_.f_contact, order); permute(gr_.f_fluid, order); permute(gr_.f_drag, order);

@@ -247,7 +247,7 @@ class Solver {
   void fill_grain_slots(GrainPacked& g);  // positions and velocities of the packed slots from gr_
   // Verlet list of the contacts: per grain (CSR over gr_ order), the packed slots of gpc_ closer
   // than r_i + r_j + skin when it was built; reused while no grain has moved by more than skin/2
-  // since then and the grains were not added, removed, re-ordered or resized (grain_gen_).
+  // since then and the grains were not added, removed or resized (grain_gen_); a re-sort carries it over.
   struct ContactList {
     std::vector<std::int32_t> start, slot;
     std::vector<Vec3> x_ref;
@@ -258,6 +258,7 @@ class Solver {
   } cl_;
   std::uint64_t grain_gen_ = 0;  // bumped whenever the grains' indices or sizes change
   void update_contact_pack(double dmax);
+  void remap_contact_list(const std::vector<std::int32_t>& order);  // the grains are re-sorted
   struct Backup {
     double t = 0;
     long long nstep = 0;

@@ -1,7 +1,8 @@
 // c216: the grains' contact list (a Verlet list with a skin, reused across steps) gives the same
 // contact forces as a search of every pair at every step. Two solvers hold the same dense,
 // polydisperse, periodic packing with friction; each step both receive the same positions (a random
-// walk of up to 0.03 d per step, which crosses the periodic faces and forces list rebuilds) and
+// walk of up to 0.03 d per step, which crosses the periodic faces and forces list rebuilds, and a
+// re-sort every 5 steps, which carries the list over to the new grain order) and
 // velocities; one keeps its list (skin 0.3 d_max), the other searches every step (skin 0). Their
 // contact forces and torques must agree to rounding at every step, including across the rebuilds
 // and with the springs' history carried by each solver separately.
@@ -23,7 +24,7 @@ static void setup(Solver& s, double skin, double L, const std::vector<double>& x
   p.set_real("constant/physicsProperties/contacts/restitution", 0.5);
   p.set_real("constant/physicsProperties/contacts/friction/coefficient", 0.5);
   p.set_real("system/sphSchemes/parallel/contactSkin", skin);
-  p.set_integer("system/sphSchemes/parallel/sortInterval", 25);
+  p.set_integer("system/sphSchemes/parallel/sortInterval", 5);
   p.set_bool("system/controlDict/adjustTimeStep", false);
   p.set_real("system/controlDict/deltaT", 1e-5);
   std::vector<double> rr(dd.size(), 2500.0);
