@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 #include "filter.hpp"
 #include "parallel.hpp"
@@ -191,22 +192,29 @@ void interp_loop(Solver& S, int nt) {
         sfy += mW * AY[k];
         sfz += mW * AZ[k];
       }
+      // the coupling length constant or each particle's own: two loops (a per-pair choice between
+      // them kept the loop scalar)
+      auto pressure_sums = [&](auto constant_hc) {
+        constexpr bool HC = decltype(constant_hc)::value;
 #pragma omp simd reduction(+ : sS, spx, spy, spz)
-      for (int q = 0; q < cnt; ++q) {
-        const std::int32_t k = idx[q];
-        const double dx = xj0 - X[k], dy = xj1 - Y[k], dz = xj2 - Z[k];
-        const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-        const double Vb = M[k] * IRHO[k];
-        const double ihc = hc_const ? ihc0 : IH[k];
-        sS += Vb * K::W_ih(r, ihc) * FM[k];
-        // the exact reaction of the fluid's P grad(eps)/rho term: V_j sum_b m_b P_b/rho_b F_bj (x_b - x_j)
-        // walls included: their (Adami) pressure continues the field, so a grain near a wall feels
-        // no truncated kernel; the wall takes its share of the reaction
-        const double fp = Vb * PP[k] * K::F_ih(r, ihc);
-        spx -= fp * dx;
-        spy -= fp * dy;
-        spz -= fp * dz;
-      }
+        for (int q = 0; q < cnt; ++q) {
+          const std::int32_t k = idx[q];
+          const double dx = xj0 - X[k], dy = xj1 - Y[k], dz = xj2 - Z[k];
+          const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+          const double Vb = M[k] * IRHO[k];
+          const double ihc = HC ? ihc0 : IH[k];
+          sS += Vb * K::W_ih(r, ihc) * FM[k];
+          // the exact reaction of the fluid's P grad(eps)/rho term: V_j sum_b m_b P_b/rho_b F_bj (x_b - x_j)
+          // walls included: their (Adami) pressure continues the field, so a grain near a wall feels
+          // no truncated kernel; the wall takes its share of the reaction
+          const double fp = Vb * PP[k] * K::F_ih(r, ihc);
+          spx -= fp * dx;
+          spy -= fp * dy;
+          spz -= fp * dz;
+        }
+      };
+      if (hc_const) pressure_sums(std::true_type{});
+      else pressure_sums(std::false_type{});
       if constexpr (Lift) {
 #pragma omp simd reduction(+ : cx, cy, cz, gx, gy, gz)
         for (int q = 0; q < cnt; ++q) {

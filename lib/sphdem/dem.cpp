@@ -137,6 +137,21 @@ void Solver::update_contact_pack(double dmax) {
       cl.slot.resize(static_cast<std::size_t>(cl.start[n]));
     }
   }
+  // Each grain's partners in a canonical order (partner id, then image): the contact forces are
+  // summed, and new springs appended, in an order that does not depend on when the list was built,
+  // so that a run restarted from a file stays bitwise equal to the uninterrupted one.
+  {
+    const std::int64_t nc = static_cast<std::int64_t>(g.src.size());
+    std::vector<std::int64_t> key(static_cast<std::size_t>(nc));
+    for (std::int64_t s = 0; s < nc; ++s) {
+      const PackSource& c = g.cand[g.order[s]];
+      key[s] = static_cast<std::int64_t>(gr_.id[c.src]) * 27 + (c.shift[0] + 1) * 9 + (c.shift[1] + 1) * 3 + (c.shift[2] + 1);
+    }
+#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt))
+    for (std::int64_t i = 0; i < n; ++i)
+      std::sort(cl.slot.begin() + cl.start[i], cl.slot.begin() + cl.start[i + 1],
+                [&key](std::int32_t a, std::int32_t b) { return key[a] < key[b]; });
+  }
   cl.valid = true;
 }
 
@@ -226,15 +241,17 @@ struct HertzLaw {
 // mu |fn| (the spring then holds what the cap leaves); returns the force on this grain.
 inline Vec3 tangential(Vec3& xi, const Vec3& n, const Vec3& vt, double dt, double kt, double bt, double mu,
                        double fn) {
-  const double len = xi.norm();
+  // squared lengths where a length is not needed: one square root for the rotation, one only
+  // when the Coulomb cap acts (the contact loop's cost is this arithmetic)
+  const double len2 = xi.squaredNorm();
   xi -= xi.dot(n) * n;
-  const double lp = xi.norm();
-  if (lp > 0) xi *= len / lp;
+  const double lp2 = xi.squaredNorm();
+  if (lp2 > 0) xi *= std::sqrt(len2 / lp2);
   xi += dt * vt;
   Vec3 ft = -kt * xi - bt * vt;
-  const double fmax = mu * std::max(fn, 0.0), fm = ft.norm();
-  if (fm > fmax) {
-    ft *= fmax / fm;
+  const double fmax = mu * std::max(fn, 0.0), fm2 = ft.squaredNorm();
+  if (fm2 > fmax * fmax) {
+    ft *= fmax / std::sqrt(fm2);
     xi = kt > 0 ? Vec3(-(ft + bt * vt) / kt) : Vec3::Zero().eval();
   }
   return ft;
@@ -340,7 +357,7 @@ void Solver::contacts_loop() {
       const double r2 = rij.squaredNorm();
       if (r2 >= sum_r * sum_r || r2 == 0.0) continue;
       const double r = std::sqrt(r2);
-      const Vec3 nij = rij / r;  // from j to i
+      const Vec3 nij = rij * (1.0 / r);  // from j to i
       const double delta = sum_r - r;
       const double ddot = -(vi - Vec3(g.vx[s], g.vy[s], g.vz[s])).dot(nij);  // closing speed
       const std::int32_t j = g.src[s];
