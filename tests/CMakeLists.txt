@@ -42,7 +42,9 @@ function(sphdem_core_test name)
   target_link_libraries(${name} PRIVATE sphdem_core sphdem::hdf5 CMocka::CMocka)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   add_test(NAME ${name} COMMAND ${name})
-  set_tests_properties(${name} PROPERTIES LABELS core TIMEOUT ${SPHDEM_TIMEOUT_CORE})
+  # PROCESSORS 2: the core tests run OpenMP on every core; two of them side by side made each
+  # parallel region wait for a descheduled thread (c212: 10 s alone, 196 s beside another test)
+  set_tests_properties(${name} PROPERTIES LABELS core TIMEOUT ${SPHDEM_TIMEOUT_CORE} PROCESSORS 2)
 endfunction()
 
 # Short validation runs through the ABI
