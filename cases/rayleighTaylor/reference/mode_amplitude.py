@@ -5,7 +5,7 @@ The lowest grain of each of 16 x 16 columns gives the interface height h(x, y); 
 the seeded shape (1 - cos(2 pi x/L))(1 - cos(2 pi y/L)) (mean removed) is the mode's amplitude,
 and the logarithmic slope between samples its growth rate. Unlike the lowest grain's height, the
 amplitude does not include the block's settling.
-Usage: mode_amplitude.py CASE [L=0.004]
+Usage: mode_amplitude.py CASE [L=0.004] [COLUMNS=16]  (columns per side; keep them wider than the grain spacing)
 """
 import os
 import sys
@@ -31,13 +31,14 @@ def amplitude(path, L, nb=16):
 def main():
     case = sys.argv[1]
     L = float(sys.argv[2]) if len(sys.argv) > 2 else 0.004
+    nb = int(sys.argv[3]) if len(sys.argv) > 3 else 16
     times = sorted((d for d in os.listdir(case) if d[0].isdigit()), key=float)
     prev = None
     print("t_s amplitude_m rate_1/s")
     for t in times:
         if float(t) < 0.01 or round(float(t) * 1000) % 10:
             continue
-        a = amplitude(os.path.join(case, t, "particles.h5"), L)
+        a = amplitude(os.path.join(case, t, "particles.h5"), L, nb)
         rate = "" if prev is None else f"{np.log(a / prev[1]) / (float(t) - prev[0]):.1f}"
         print(f"{t} {a:.4e} {rate}")
         prev = (float(t), a)
