@@ -15,7 +15,6 @@ namespace sphdem {
 void Solver::pack_grains(GrainPacked& g, double range) {
   const int nt = resolve_threads(mdl_.threads);
   const std::size_t n = gr_.size();
-  g.range = range;
   g.cand.clear();
   for (std::size_t i = 0; i < n; ++i) g.cand.push_back({static_cast<std::int32_t>(i), {0, 0, 0}});
   make_ghosts(gr_.x, box_, range, g.cand, false);
@@ -81,7 +80,7 @@ void Solver::update_contact_pack(double dmax) {
   const std::int64_t n = static_cast<std::int64_t>(gr_.size());
   const int nt = resolve_threads(mdl_.threads);
   const double skin = mdl_.contact_skin * dmax;
-  bool reuse = skin > 0 && cl.valid && cl.gen == grain_gen_ && cl.dmax == dmax && cl.skin == skin &&
+  bool reuse = skin > 0 && cl.valid && cl.gen == grain_gen_ && cl.dmax == dmax &&
                static_cast<std::int64_t>(cl.x_ref.size()) == n;
   if (reuse) {
     double m2 = 0;
@@ -97,7 +96,6 @@ void Solver::update_contact_pack(double dmax) {
   pack_grains(g, dmax + skin);
   ++cl.builds;
   cl.dmax = dmax;
-  cl.skin = skin;
   cl.gen = grain_gen_;
   cl.x_ref = gr_.x;
   cl.start.assign(static_cast<std::size_t>(n) + 1, 0);

@@ -239,7 +239,6 @@ class Solver {
     std::vector<PackSource> cand;
     std::vector<std::int32_t> order;
     CellGrid grid;
-    double range = 0;
   };
   GrainPacked gpc_;  // for contacts (cell ~ d + skin)
   GrainPacked gpk_;  // for coupling (cell ~ 2 h_c)
@@ -251,7 +250,7 @@ class Solver {
   struct ContactList {
     std::vector<std::int32_t> start, slot;
     std::vector<Vec3> x_ref;
-    double dmax = 0, skin = 0;
+    double dmax = 0;  // the largest diameter at the build (the skin is a fixed fraction of it)
     std::uint64_t gen = 0;
     bool valid = false;
     long long builds = 0;
