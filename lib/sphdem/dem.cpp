@@ -101,6 +101,18 @@ void Solver::update_contact_pack(double dmax) {
   cl.start.assign(static_cast<std::size_t>(n) + 1, 0);
   if (static_cast<int>(scratch_.size()) < nt) scratch_.resize(nt);
   const double *__restrict GX = g.x.data(), *__restrict GY = g.y.data(), *__restrict GZ = g.z.data();
+  // the key of each packed slot: the source grain's id, then the image; a pair is listed by the
+  // grain whose own key is the smaller of the two (a grain and its own image: by the image's sign)
+  {
+    const std::int64_t nc = static_cast<std::int64_t>(g.src.size());
+    cl.key.resize(static_cast<std::size_t>(nc));
+#pragma omp parallel for schedule(static) num_threads(threads_for(nc, nt))
+    for (std::int64_t s = 0; s < nc; ++s) {
+      const PackSource& c = g.cand[g.order[s]];
+      cl.key[s] = static_cast<std::int64_t>(gr_.id[c.src]) * 27 + (c.shift[0] + 1) * 9 + (c.shift[1] + 1) * 3 + (c.shift[2] + 1);
+    }
+  }
+  const std::int64_t* __restrict KEY = cl.key.data();
   // two passes over the grid (count, then fill), each grain's partners in slot order
   for (int pass = 0; pass < 2; ++pass) {
 #pragma omp parallel num_threads(nt)
@@ -118,9 +130,10 @@ void Solver::update_contact_pack(double dmax) {
         });
         std::int32_t* out = pass == 1 ? cl.slot.data() + cl.start[i] : nullptr;
         std::int32_t k = 0;
+        const std::int64_t kown = KEY[si];
         for (int c = 0; c < cnt; ++c) {
           const std::int32_t s = nb.idx[c];
-          if (s == si) continue;
+          if (KEY[s] <= kown) continue;  // the other grain lists it (or it is this grain's slot)
           const double dx = xi - GX[s], dy = yi - GY[s], dz = zi - GZ[s];
           const double reach = ri + 0.5 * g.d[s] + skin;
           if (dx * dx + dy * dy + dz * dz >= reach * reach) continue;
@@ -138,19 +151,41 @@ void Solver::update_contact_pack(double dmax) {
   // Each grain's partners in a canonical order (partner id, then image): the contact forces are
   // summed, and new springs appended, in an order that does not depend on when the list was built,
   // so that a run restarted from a file stays bitwise equal to the uninterrupted one.
-  {
-    const std::int64_t nc = static_cast<std::int64_t>(g.src.size());
-    std::vector<std::int64_t> key(static_cast<std::size_t>(nc));
-    for (std::int64_t s = 0; s < nc; ++s) {
-      const PackSource& c = g.cand[g.order[s]];
-      key[s] = static_cast<std::int64_t>(gr_.id[c.src]) * 27 + (c.shift[0] + 1) * 9 + (c.shift[1] + 1) * 3 + (c.shift[2] + 1);
-    }
 #pragma omp parallel for schedule(static) num_threads(threads_for(n, nt))
-    for (std::int64_t i = 0; i < n; ++i)
-      std::sort(cl.slot.begin() + cl.start[i], cl.slot.begin() + cl.start[i + 1],
-                [&key](std::int32_t a, std::int32_t b) { return key[a] < key[b]; });
-  }
+  for (std::int64_t i = 0; i < n; ++i)
+    std::sort(cl.slot.begin() + cl.start[i], cl.slot.begin() + cl.start[i + 1],
+              [KEY](std::int32_t a, std::int32_t b) { return KEY[a] < KEY[b]; });
+  build_incoming();
   cl.valid = true;
+}
+
+// The other side of the half list: for each grain, the entries (of other grains' lists) whose slot
+// is one of its images, sorted by the owner's id and then the image, so that the sum of a grain's
+// forces has an order that depends neither on the grains' indices nor on when the list was built.
+void Solver::build_incoming() {
+  ContactList& cl = cl_;
+  const GrainPacked& g = gpc_;
+  const std::int64_t n = static_cast<std::int64_t>(gr_.size());
+  const int nt = resolve_threads(mdl_.threads);
+  const std::size_t ne = cl.slot.size();
+  cl.in_start.assign(static_cast<std::size_t>(n) + 1, 0);
+  for (std::size_t c = 0; c < ne; ++c) ++cl.in_start[g.src[cl.slot[c]] + 1];
+  for (std::int64_t i = 0; i < n; ++i) cl.in_start[i + 1] += cl.in_start[i];
+  std::vector<std::int32_t> pos(cl.in_start.begin(), cl.in_start.end() - 1);
+  std::vector<std::pair<std::int64_t, std::int32_t>> ent(ne);
+  for (std::int64_t i = 0; i < n; ++i) {
+    const std::int64_t kown = static_cast<std::int64_t>(gr_.id[i]) * 27;
+    for (std::int32_t c = cl.start[i]; c < cl.start[i + 1]; ++c) {
+      const std::int32_t s = cl.slot[c];
+      ent[pos[g.src[s]]++] = {kown + cl.key[s] % 27, c};
+    }
+  }
+  cl.in_entry.resize(ne);
+#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt))
+  for (std::int64_t i = 0; i < n; ++i) {
+    std::sort(ent.begin() + cl.in_start[i], ent.begin() + cl.in_start[i + 1]);
+    for (std::int32_t q = cl.in_start[i]; q < cl.in_start[i + 1]; ++q) cl.in_entry[q] = ent[q].second;
+  }
 }
 
 // The grains are being re-sorted (new index i = old index order[i]): the contact list, its
@@ -183,6 +218,7 @@ void Solver::remap_contact_list(const std::vector<std::int32_t>& order) {
   cl.x_ref.swap(xr);
   cl.start.swap(start);
   cl.slot.swap(slot);
+  build_incoming();
 }
 
 void Solver::stage_grain_pack() {
@@ -262,6 +298,7 @@ void Solver::contacts_loop() {
   constexpr bool Rot = Fric || Roll;
   const int nt = resolve_threads(mdl_.threads);
   const GrainPacked& g = gpc_;
+  ContactList& cl = cl_;
   const std::int64_t n = static_cast<std::int64_t>(gr_.size());
   const auto& planes = mdl_.planes;
   Law law;
@@ -282,7 +319,16 @@ void Solver::contacts_loop() {
   const double dt_roll = dt_pending_;
   double omax = 0.0;
   if (static_cast<int>(scratch_.size()) < nt) scratch_.resize(nt);
+  const std::size_t ne = cl.slot.size();
+  cl.pf.resize(ne);
+  if constexpr (Rot) cl.ptj.resize(ne);
+  Vec3 *__restrict PF = cl.pf.data(), *__restrict PTJ = Rot ? cl.ptj.data() : nullptr;
   const double *__restrict GX = g.x.data(), *__restrict GY = g.y.data(), *__restrict GZ = g.z.data();
+  // Pass 1: each grain evaluates the pairs of its half of the list (the force on it, and on the
+  // partner the opposite force, stored per entry) and its wall planes, and keeps the springs of
+  // those contacts. Pass 2: each grain adds the other side of the pairs that name it, in the
+  // canonical order of in_entry. Both passes write only the grain's own data: no atomics, and the
+  // sums do not depend on the number of threads.
 #pragma omp parallel num_threads(nt) reduction(max : omax)
   {
   NeighbourScratch& nb = scratch(omp_thread());
@@ -310,13 +356,18 @@ void Solver::contacts_loop() {
     }
     const double Ii = 0.1 * mi * g.d[si] * g.d[si];
     // li, lj: lever arms from the centres to the contact point (the middle of a pair's overlap, the
-    // plane's surface), so that the contact torques and the force couple conserve angular momentum
+    // plane's surface), so that the contact torques and the force couple conserve angular momentum.
+    // Returns the force on this grain; tqi, tqj: the torques on this grain and on the partner.
     auto contact = [&](const Vec3& nij, double delta, double ddot, double R, double mred, const Vec3& vmj,
-                       const Vec3& wj, double li, double lj, double Ij, Index partner) {
+                       const Vec3& wj, double li, double lj, double Ij, Index partner, Vec3& tqi, Vec3& tqj) {
       double kt = 0, beta = 0;
       const double fn = law.normal(delta, ddot, R, mred, kt, beta);
-      f += fn * nij;
+      Vec3 fc = fn * nij;
       omax = std::max(omax, delta / R);
+      if constexpr (Rot) {
+        tqi.setZero();
+        tqj.setZero();
+      }
       if constexpr (Fric) {
         const Vec3 vrel = (vmi - vmj) - (li * wi + lj * wj).cross(nij);
         const Vec3 vt = vrel - vrel.dot(nij) * nij;
@@ -329,8 +380,9 @@ void Solver::contacts_loop() {
           nb.flag[q] = 1;
         }
         const Vec3 ft = tangential((*hist)[q].xi, nij, vt, dt, kt_ratio * kt, sqrt_ratio * beta, mu, fn);
-        f += ft;
-        tq += (-li * nij).cross(ft);
+        fc += ft;
+        tqi = (-li * nij).cross(ft);
+        tqj = (-lj * nij).cross(ft);  // the partner feels -ft at lever arm +lj n
       }
       if constexpr (Roll) {
         Vec3 wr = wi - wj;
@@ -341,19 +393,25 @@ void Solver::contacts_loop() {
           const double Ired = Ij > 0 ? Ii * Ij / (Ii + Ij) : Ii;
           double m = mur * R * std::max(fn, 0.0);
           if (dt_roll > 0) m = std::min(m, Ired * wn / dt_roll);
-          tq -= (m / wn) * wr;
+          tqi -= (m / wn) * wr;
+          tqj += (m / wn) * wr;
         }
       }
+      return fc;
     };
-    // the partners of the contact list, then the exact test r < ri + rj
-    const std::int32_t* __restrict lst = cl_.slot.data();
-    for (std::int32_t c = cl_.start[i], ce = cl_.start[i + 1]; c < ce; ++c) {
+    // the partners of this grain's half of the list, then the exact test r < ri + rj
+    const std::int32_t* __restrict lst = cl.slot.data();
+    for (std::int32_t c = cl.start[i], ce = cl.start[i + 1]; c < ce; ++c) {
       const std::int32_t s = lst[c];
       const Vec3 rij(xi[0] - GX[s], xi[1] - GY[s], xi[2] - GZ[s]);
       const double rs = 0.5 * g.d[s];
       const double sum_r = ri + rs;
       const double r2 = rij.squaredNorm();
-      if (r2 >= sum_r * sum_r || r2 == 0.0) continue;
+      if (r2 >= sum_r * sum_r || r2 == 0.0) {
+        PF[c].setZero();
+        if constexpr (Rot) PTJ[c].setZero();
+        continue;
+      }
       const double r = std::sqrt(r2);
       const Vec3 nij = rij * (1.0 / r);  // from j to i
       const double delta = sum_r - r;
@@ -362,16 +420,25 @@ void Solver::contacts_loop() {
       Vec3 vmj = Vec3::Zero(), wj = Vec3::Zero();
       if constexpr (Fric) vmj = gr_.v[j];
       if constexpr (Rot) wj = gr_.w[j];
-      contact(nij, delta, ddot, ri * rs / sum_r, mi * g.m[s] / (mi + g.m[s]), vmj, wj, ri - 0.5 * delta,
-              rs - 0.5 * delta, 0.1 * g.m[s] * g.d[s] * g.d[s], gr_.id[j]);
+      Vec3 ti, tj;
+      const Vec3 fc = contact(nij, delta, ddot, ri * rs / sum_r, mi * g.m[s] / (mi + g.m[s]), vmj, wj, ri - 0.5 * delta,
+                              rs - 0.5 * delta, 0.1 * g.m[s] * g.d[s] * g.d[s], gr_.id[j], ti, tj);
+      PF[c] = fc;
+      f += fc;
+      if constexpr (Rot) {
+        PTJ[c] = tj;
+        tq += ti;
+      }
     }
     for (std::size_t q = 0; q < planes.size(); ++q) {
       const auto& pl = planes[q];
       const double dist = (xi - pl.p).dot(pl.n);
       const double delta = ri - dist;
       if (delta <= 0) continue;
-      contact(pl.n, delta, -vi.dot(pl.n), ri, mi, Vec3::Zero(), Vec3::Zero(), dist, 0.0, 0.0,
-              -1 - static_cast<Index>(q));
+      Vec3 ti, tj;
+      f += contact(pl.n, delta, -vi.dot(pl.n), ri, mi, Vec3::Zero(), Vec3::Zero(), dist, 0.0, 0.0,
+                   -1 - static_cast<Index>(q), ti, tj);
+      if constexpr (Rot) tq += ti;
     }
     if constexpr (Fric) {
       // drop the springs of contacts that ended (kept order: the old survivors, then the new)
@@ -382,6 +449,19 @@ void Solver::contacts_loop() {
     }
     gr_.f_contact[i] = f;
     if constexpr (Rot) gr_.torque[i] = tq;
+  }
+#pragma omp for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    const std::int32_t b = cl.in_start[i], e = cl.in_start[i + 1];
+    if (b == e) continue;
+    Vec3 f = gr_.f_contact[i];
+    for (std::int32_t q = b; q < e; ++q) f -= PF[cl.in_entry[q]];
+    gr_.f_contact[i] = f;
+    if constexpr (Rot) {
+      Vec3 tq = gr_.torque[i];
+      for (std::int32_t q = b; q < e; ++q) tq += PTJ[cl.in_entry[q]];
+      gr_.torque[i] = tq;
+    }
   }
   }
   max_overlap_ = omax;

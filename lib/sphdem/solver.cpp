@@ -586,7 +586,9 @@ double Solver::step_once(double dt) {
   require_state_not_failed(state_);
   if (state_ != State::Initialized) throw Error(Status::SPHDEM_ERR_STATE, "step: initialize the solver first");
   std::string lim;
+  auto tdt = std::make_unique<ScopedTimer>(prof_["timeStep"]);
   const double dt_stable = stable_dt(&lim);
+  tdt.reset();
   if (!(dt > 0)) {
     if (mdl_.adjust_dt) {
       dt = dt_stable;
@@ -600,7 +602,10 @@ double Solver::step_once(double dt) {
   if (dt_first_ == 0) dt_first_ = dt;
   const int nt = resolve_threads(mdl_.threads);
   try {
-    if (mdl_.backup) save_backup();
+    if (mdl_.backup) {
+      ScopedTimer tb(prof_["backup"]);
+      save_backup();
+    }
     const double half = 0.5 * dt;
     auto tm = std::make_unique<ScopedTimer>(prof_["integrate"]);
     const std::int64_t nf = static_cast<std::int64_t>(fl_.size());
@@ -629,7 +634,10 @@ double Solver::step_once(double dt) {
     if (sub) dem_substeps(dt);  // the grains' whole step, in sub-steps under their contacts
     t_ += dt;
     ++nstep_;
-    wrap_periodic();
+    {
+      ScopedTimer tw(prof_["integrate"]);
+      wrap_periodic();
+    }
     if (nstep_ % mdl_.sort_interval == 0) sort_particles();
     dt_pending_ = dt;
     contact_dt_ = sub ? 0.0 : (grains_move ? dt : 0.0);
@@ -757,7 +765,6 @@ void Solver::sort_particles() {
     std::vector<std::int32_t> order;
     CellGrid g;
     g.build(gr_.x, dmax, order);
-    remap_contact_list(order);
     permute(gr_.id, order); permute(gr_.x, order); permute(gr_.v, order); permute(gr_.a, order);
     permute(gr_.d, order); permute(gr_.m, order); permute(gr_.rho_p, order);
     permute(gr_.f_contact, order); permute(gr_.f_fluid, order); permute(gr_.f_drag, order);
@@ -765,6 +772,7 @@ void Solver::sort_particles() {
     permute(gr_.S, order); permute(gr_.t_drag, order); permute(gr_.f_ext, order);
     permute(gr_.f_am, order); permute(gr_.af, order); permute(gr_.f_lift, order);
     permute(gr_.w, order); permute(gr_.alpha, order); permute(gr_.torque, order); permute(gr_.hist, order);
+    remap_contact_list(order);  // after the permutation: the list's other side is keyed by the new ids
   }
 }
 

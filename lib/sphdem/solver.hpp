@@ -244,11 +244,19 @@ class Solver {
   GrainPacked gpk_;  // for coupling (cell ~ 2 h_c)
   void pack_grains(GrainPacked& g, double range);
   void fill_grain_slots(GrainPacked& g);  // positions and velocities of the packed slots from gr_
-  // Verlet list of the contacts: per grain (CSR over gr_ order), the packed slots of gpc_ closer
-  // than r_i + r_j + skin when it was built; reused while no grain has moved by more than skin/2
-  // since then and the grains were not added, removed or resized (grain_gen_); a re-sort carries it over.
+  // Verlet list of the contacts, a half list: per grain (CSR over gr_ order), the packed slots of
+  // gpc_ closer than r_i + r_j + skin when it was built whose key (partner id, periodic image) is
+  // above the grain's own, so that each pair is evaluated once, by one of its two grains; reused
+  // while no grain has moved by more than skin/2 since then and the grains were not added, removed
+  // or resized (grain_gen_); a re-sort carries it over.
+  // in_start/in_entry: per grain, the entries of the other grains that name it (its other side of
+  // those pairs), in the canonical order of their owners' keys; pf/ptj: per entry, the force on
+  // the owner and the torque on the partner of the last evaluation.
   struct ContactList {
     std::vector<std::int32_t> start, slot;
+    std::vector<std::int32_t> in_start, in_entry;
+    std::vector<std::int64_t> key;  // per packed slot: partner id * 27 + image code
+    std::vector<Vec3> pf, ptj;
     std::vector<Vec3> x_ref;
     double dmax = 0;  // the largest diameter at the build (the skin is a fixed fraction of it)
     std::uint64_t gen = 0;
@@ -258,6 +266,7 @@ class Solver {
   std::uint64_t grain_gen_ = 0;  // bumped whenever the grains' indices or sizes change
   void update_contact_pack(double dmax);
   void remap_contact_list(const std::vector<std::int32_t>& order);  // the grains are re-sorted
+  void build_incoming();  // in_start/in_entry from start/slot
   struct Backup {
     double t = 0;
     long long nstep = 0;

@@ -40,9 +40,10 @@ struct WallSet {
   std::size_t size() const { return id.size(); }
 };
 
-// Tangential spring of one contact (Cundall-Strack), kept by each of the two grains from its own
-// side (the two copies are exact negatives of each other). partner: the other grain's persistent id,
-// or -1 - plane index for a wall plane.
+// Tangential spring of one contact (Cundall-Strack), kept from its own side by the grain that
+// evaluates the pair: the one whose (id, periodic image) key is the smaller (the contact list is a
+// half list). Files written before kept it on both sides; the copy of the other grain is dropped at
+// its first step. partner: the other grain's persistent id, or -1 - plane index for a wall plane.
 struct ContactHistory {
   Index partner = 0;
   Vec3 xi = Vec3::Zero();
