@@ -810,7 +810,22 @@ void Solver::save_backup() {
   par_copy(g.uf, gr_.uf, nt); par_copy(g.S, gr_.S, nt); par_copy(g.t_drag, gr_.t_drag, nt);
   par_copy(g.f_ext, gr_.f_ext, nt); par_copy(g.f_am, gr_.f_am, nt); par_copy(g.f_lift, gr_.f_lift, nt);
   par_copy(g.af, gr_.af, nt); par_copy(g.w, gr_.w, nt); par_copy(g.alpha, gr_.alpha, nt);
-  par_copy(g.torque, gr_.torque, nt); par_copy(g.hist, gr_.hist, nt);
+  par_copy(g.torque, gr_.torque, nt);
+  // the springs, flat: copying one vector per grain was a tenth of a settled bed's step
+  g.hist.clear();
+  if (gr_.hist.empty()) {
+    backup_.hist_start.clear();
+    backup_.hist_flat.clear();
+  } else {
+    const std::size_t n = gr_.hist.size();
+    std::vector<std::int32_t>& st = backup_.hist_start;
+    st.resize(n + 1);
+    st[0] = 0;
+    for (std::size_t j = 0; j < n; ++j) st[j + 1] = st[j] + static_cast<std::int32_t>(gr_.hist[j].size());
+    backup_.hist_flat.resize(static_cast<std::size_t>(st[n]));
+    ContactHistory* out = backup_.hist_flat.data();
+    for (std::size_t j = 0; j < n; ++j) std::copy(gr_.hist[j].begin(), gr_.hist[j].end(), out + st[j]);
+  }
   static_assert(sizeof(GrainSet) == 24 * sizeof(std::vector<double>), "save_backup: copy every GrainSet field");
   backup_.valid = true;
 }
@@ -822,6 +837,12 @@ void Solver::restore_backup() {
   fl_.m.swap(backup_.fl.m); fl_.rho.swap(backup_.fl.rho); fl_.drho.swap(backup_.fl.drho);
   fl_.h.swap(backup_.fl.h); fl_.P.swap(backup_.fl.P); fl_.eps.swap(backup_.fl.eps);
   gr_ = backup_.gr;
+  if (!backup_.hist_start.empty()) {
+    const std::size_t n = backup_.hist_start.size() - 1;
+    gr_.hist.assign(n, {});
+    for (std::size_t j = 0; j < n; ++j)
+      gr_.hist[j].assign(backup_.hist_flat.begin() + backup_.hist_start[j], backup_.hist_flat.begin() + backup_.hist_start[j + 1]);
+  }
   ++grain_gen_;
   backup_.valid = false;
 }

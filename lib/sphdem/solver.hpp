@@ -271,7 +271,9 @@ class Solver {
     double t = 0;
     long long nstep = 0;
     FluidSet fl;
-    GrainSet gr;
+    GrainSet gr;  // every field but hist, which is kept flat (one copy, no per-grain vectors):
+    std::vector<std::int32_t> hist_start;  // per grain, CSR over hist_flat
+    std::vector<ContactHistory> hist_flat;
     bool valid = false;
   } backup_;
   double neighbour_sum_ = 0;

@@ -290,9 +290,70 @@ static void test_restart_with_friction(void**) {
   assert_true(springs > n);  // a pile: several contacts per grain
 }
 
+// The blow-up guard restores the last good state, the grains' tangential springs included (the
+// backup keeps them flat, not as one vector per grain): a non-finite host force provokes the
+// failure in the middle of a step (an acceleration that overflows) of a pile with friction and rolling resistance.
+static void test_guard_restores_springs(void**) {
+  Solver a;
+  grain_box(a, true);
+  auto& p = a.params();
+  p.set_vector("constant/domain/min", Vec3(0, 0, 0));
+  p.set_vector("constant/domain/max", Vec3(6e-3, 6e-3, 0.05));
+  p.set_words("constant/domain/periodic", {"x", "y"});
+  p.set_words("constant/physicsProperties/effects", {"grains", "contacts", "friction", "rollingResistance", "gravity"});
+  p.set_real("constant/physicsProperties/contacts/stiffness", 20.0);
+  p.set_real("constant/physicsProperties/contacts/restitution", 0.4);
+  p.set_real("constant/physicsProperties/contacts/friction/coefficient", 0.5);
+  p.set_real("constant/physicsProperties/contacts/rollingResistance/coefficient", 0.02);
+  std::vector<double> x, dd, rr;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> U(-0.05, 0.05);
+  for (int k = 0; k < 3; ++k)
+    for (int j = 0; j < 5; ++j)
+      for (int i = 0; i < 5; ++i) {
+        x.insert(x.end(), {(i + 0.5 + U(rng)) * 1.2e-3, (j + 0.5 + U(rng)) * 1.2e-3, (k + 0.6) * 1.1e-3});
+        dd.push_back(kD);
+        rr.push_back(kRho);
+      }
+  const std::size_t n = dd.size();
+  a.add_grains(n, x.data(), nullptr, dd.data(), rr.data());
+  a.initialize();
+  for (int k = 0; k < 2000; ++k) a.step_once();
+  const GrainSet before = a.grains();
+  const double t_good = a.time();
+  std::size_t springs = 0;
+  for (const auto& h : before.hist) springs += h.size();
+  assert_true(springs > n);
+  std::vector<double> fext(3 * n, 0.0);
+  fext[3 * (n / 2) + 2] = 1e308;  // finite (the host may not set a non-finite force); f/m overflows
+  a.field_set(Phase::Grain, "externalForce", fext.data());
+  bool failed = false;
+  try {
+    a.step_once();
+  } catch (const NumericError&) {
+    failed = true;
+  }
+  assert_true(failed);
+  const GrainSet& g = a.grains();
+  assert_true(a.time() == t_good);
+  assert_int_equal(g.size(), n);
+  for (std::size_t j = 0; j < n; ++j) {
+    assert_true(g.id[j] == before.id[j]);
+    assert_true(g.x[j] == before.x[j]);
+    assert_true(g.v[j] == before.v[j]);
+    assert_true(g.w[j] == before.w[j]);
+    assert_int_equal(g.hist[j].size(), before.hist[j].size());
+    for (std::size_t q = 0; q < g.hist[j].size(); ++q) {
+      assert_true(g.hist[j][q].partner == before.hist[j][q].partner);
+      assert_true(g.hist[j][q].xi == before.hist[j][q].xi);
+    }
+  }
+  std::printf("guard: pile of %zu grains with %zu springs restored bitwise after a host force that overflows\n", n, springs);
+}
+
 int main() {
   const CMUnitTest tests[] = {
-      cmocka_unit_test(test_hertz_elastic_impact), cmocka_unit_test(test_sliding_to_rolling),
+      cmocka_unit_test(test_hertz_elastic_impact), cmocka_unit_test(test_guard_restores_springs), cmocka_unit_test(test_sliding_to_rolling),
       cmocka_unit_test(test_rolling_resistance),   cmocka_unit_test(test_momentum_with_friction),
       cmocka_unit_test(test_substeps_restitution), cmocka_unit_test(test_restart_with_friction),
   };
