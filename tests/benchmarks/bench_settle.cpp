@@ -24,7 +24,7 @@
 // Usage: bench_settle nx=25 ny=25 nz=16 nsettle=3000 nrun=2000 warmup=20 threads=1 [save=F | load=F]
 // Prints one "RESULT key=value ..." line: grain-steps/s of each phase; the contacts at the end of
 // the measured phase counted from the positions (grain pairs with r < d, counted from both
-// grains, as sphdem's gather loop evaluates them, plus floor contacts); VmHWM.
+// grains, plus floor contacts; sphdem's half list evaluates each pair once); VmHWM.
 #include <cmath>
 #include <cstdio>
 #include <random>
