@@ -12,6 +12,7 @@
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <unordered_map>
 
 #include "h5.hpp"
 #include "solver.hpp"
@@ -158,15 +159,30 @@ void Solver::write(const std::string& path) const {
             h5_write_doubles(g.get(), "torque", flat(gr_.torque).data(), n, 3, ctx);
           }
           if (!gr_.hist.empty()) {
-            // tangential springs: per grain its number of contacts, then (partner id, spring) flat
+            // tangential springs: per grain its number of contacts, then (partner id, spring) flat,
+            // every contact from both sides as in every version of the format: the grain that
+            // evaluates a pair keeps the spring (its own contacts first, in its order), the partner
+            // gets the negative copy after its own (a reader drops that copy at its first step)
+            std::unordered_map<Index, std::size_t> at;
+            at.reserve(n);
+            for (std::size_t j = 0; j < n; ++j) at.emplace(gr_.id[j], j);
+            std::vector<std::vector<ContactHistory>> other(n);
+            for (std::size_t j = 0; j < n; ++j)
+              for (const auto& c : gr_.hist[j]) {
+                if (c.partner < 0) continue;  // a wall plane
+                const auto it = at.find(c.partner);
+                if (it != at.end()) other[it->second].push_back(ContactHistory{gr_.id[j], -c.xi});
+              }
             std::vector<std::int64_t> count(n), partner;
             std::vector<Vec3> spring;
             for (std::size_t j = 0; j < n; ++j) {
-              count[j] = static_cast<std::int64_t>(gr_.hist[j].size());
-              for (const auto& c : gr_.hist[j]) {
-                partner.push_back(c.partner);
-                spring.push_back(c.xi);
-              }
+              count[j] = static_cast<std::int64_t>(gr_.hist[j].size() + other[j].size());
+              const std::vector<ContactHistory>* lists[2] = {&gr_.hist[j], &other[j]};
+              for (const auto* list : lists)
+                for (const auto& c : *list) {
+                  partner.push_back(c.partner);
+                  spring.push_back(c.xi);
+                }
             }
             h5_write_int64(g.get(), "contactCount", count.data(), n, ctx);
             if (!partner.empty()) {

@@ -42,8 +42,9 @@ struct WallSet {
 
 // Tangential spring of one contact (Cundall-Strack), kept from its own side by the grain that
 // evaluates the pair: the one whose (id, periodic image) key is the smaller (the contact list is a
-// half list). Files written before kept it on both sides; the copy of the other grain is dropped at
-// its first step. partner: the other grain's persistent id, or -1 - plane index for a wall plane.
+// half list). Files keep every contact from both sides (the partner's copy is the negative); a
+// reader drops the copy of the grain that does not evaluate the pair at its first step. partner:
+// the other grain's persistent id, or -1 - plane index for a wall plane.
 struct ContactHistory {
   Index partner = 0;
   Vec3 xi = Vec3::Zero();

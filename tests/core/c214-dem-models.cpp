@@ -269,10 +269,23 @@ static void test_restart_with_friction(void**) {
   for (int k = 0; k < 3000; ++k) a.step_once();
   const std::string file = "c214_restart.h5";
   a.write(file);
+  const auto a_hist_at_write = a.grains().hist;
   for (int k = 0; k < 2000; ++k) a.step_once();
   Solver b;
   setup(b);
   b.read(file);
+  {
+    // the file keeps every grain-grain spring from both sides (the format of every version): the
+    // grain that evaluates the pair has it, its partner the negative copy
+    std::size_t held = 0, pairs = 0, read = 0;
+    for (const auto& h : a_hist_at_write) {
+      held += h.size();
+      for (const auto& c : h) pairs += c.partner >= 0;
+    }
+    for (const auto& h : b.grains().hist) read += h.size();
+    assert_true(pairs > 0);
+    assert_int_equal(read, held + pairs);
+  }
   b.initialize();
   for (int k = 0; k < 2000; ++k) b.step_once();
   std::remove(file.c_str());
