@@ -236,35 +236,41 @@ static void test_substeps_restitution(void**) {
   assert_true(steps[1] * 10 < steps[0]);
 }
 
-// A pile with friction and rolling resistance continued from a checkpoint (springs and spins in
-// the file) matches the uninterrupted run bitwise.
-static void test_restart_with_friction(void**) {
-  auto setup = [](Solver& s) {
-    grain_box(s, true);
-    auto& p = s.params();
-    p.set_words("constant/domain/periodic", {"x", "y"});
-    p.set_vector("constant/domain/min", Vec3(0, 0, 0));
-    p.set_vector("constant/domain/max", Vec3(6e-3, 6e-3, 0.05));
-    p.set_words("constant/physicsProperties/effects", {"grains", "contacts", "friction", "rollingResistance", "gravity"});
-    p.set_real("constant/physicsProperties/contacts/stiffness", 20.0);
-    p.set_real("constant/physicsProperties/contacts/restitution", 0.4);
-    p.set_real("constant/physicsProperties/contacts/friction/coefficient", 0.5);
-    p.set_real("constant/physicsProperties/contacts/rollingResistance/coefficient", 0.02);
-  };
+// A pile of grains with friction and rolling resistance in a box periodic in x and y: the
+// dictionary settings, and the grains (5 x 5 per layer, jittered by up to 0.05 d) added to s.
+static void friction_pile_setup(Solver& s) {
+  grain_box(s, true);
+  auto& p = s.params();
+  p.set_words("constant/domain/periodic", {"x", "y"});
+  p.set_vector("constant/domain/min", Vec3(0, 0, 0));
+  p.set_vector("constant/domain/max", Vec3(6e-3, 6e-3, 0.05));
+  p.set_words("constant/physicsProperties/effects", {"grains", "contacts", "friction", "rollingResistance", "gravity"});
+  p.set_real("constant/physicsProperties/contacts/stiffness", 20.0);
+  p.set_real("constant/physicsProperties/contacts/restitution", 0.4);
+  p.set_real("constant/physicsProperties/contacts/friction/coefficient", 0.5);
+  p.set_real("constant/physicsProperties/contacts/rollingResistance/coefficient", 0.02);
+}
+static std::size_t add_friction_pile(Solver& s, unsigned seed, int layers) {
   std::vector<double> x, dd, rr;
-  std::mt19937 rng(5);
+  std::mt19937 rng(seed);
   std::uniform_real_distribution<double> U(-0.05, 0.05);
-  for (int k = 0; k < 4; ++k)
+  for (int k = 0; k < layers; ++k)
     for (int j = 0; j < 5; ++j)
       for (int i = 0; i < 5; ++i) {
         x.insert(x.end(), {(i + 0.5 + U(rng)) * 1.2e-3, (j + 0.5 + U(rng)) * 1.2e-3, (k + 0.6) * 1.1e-3});
         dd.push_back(kD);
         rr.push_back(kRho);
       }
-  const std::size_t n = dd.size();
+  s.add_grains(dd.size(), x.data(), nullptr, dd.data(), rr.data());
+  return dd.size();
+}
+
+// A pile with friction and rolling resistance continued from a checkpoint (springs and spins in
+// the file) matches the uninterrupted run bitwise.
+static void test_restart_with_friction(void**) {
   Solver a;
-  setup(a);
-  a.add_grains(n, x.data(), nullptr, dd.data(), rr.data());
+  friction_pile_setup(a);
+  const std::size_t n = add_friction_pile(a, 5, 4);
   a.initialize();
   for (int k = 0; k < 3000; ++k) a.step_once();
   const std::string file = "c214_restart.h5";
@@ -272,7 +278,7 @@ static void test_restart_with_friction(void**) {
   const auto a_hist_at_write = a.grains().hist;
   for (int k = 0; k < 2000; ++k) a.step_once();
   Solver b;
-  setup(b);
+  friction_pile_setup(b);
   b.read(file);
   {
     // the file keeps every grain-grain spring from both sides (the format of every version): the
@@ -308,28 +314,8 @@ static void test_restart_with_friction(void**) {
 // failure in the middle of a step (an acceleration that overflows) of a pile with friction and rolling resistance.
 static void test_guard_restores_springs(void**) {
   Solver a;
-  grain_box(a, true);
-  auto& p = a.params();
-  p.set_vector("constant/domain/min", Vec3(0, 0, 0));
-  p.set_vector("constant/domain/max", Vec3(6e-3, 6e-3, 0.05));
-  p.set_words("constant/domain/periodic", {"x", "y"});
-  p.set_words("constant/physicsProperties/effects", {"grains", "contacts", "friction", "rollingResistance", "gravity"});
-  p.set_real("constant/physicsProperties/contacts/stiffness", 20.0);
-  p.set_real("constant/physicsProperties/contacts/restitution", 0.4);
-  p.set_real("constant/physicsProperties/contacts/friction/coefficient", 0.5);
-  p.set_real("constant/physicsProperties/contacts/rollingResistance/coefficient", 0.02);
-  std::vector<double> x, dd, rr;
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<double> U(-0.05, 0.05);
-  for (int k = 0; k < 3; ++k)
-    for (int j = 0; j < 5; ++j)
-      for (int i = 0; i < 5; ++i) {
-        x.insert(x.end(), {(i + 0.5 + U(rng)) * 1.2e-3, (j + 0.5 + U(rng)) * 1.2e-3, (k + 0.6) * 1.1e-3});
-        dd.push_back(kD);
-        rr.push_back(kRho);
-      }
-  const std::size_t n = dd.size();
-  a.add_grains(n, x.data(), nullptr, dd.data(), rr.data());
+  friction_pile_setup(a);
+  const std::size_t n = add_friction_pile(a, 7, 3);
   a.initialize();
   for (int k = 0; k < 2000; ++k) a.step_once();
   const GrainSet before = a.grains();
