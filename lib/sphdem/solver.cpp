@@ -586,9 +586,11 @@ double Solver::step_once(double dt) {
   require_state_not_failed(state_);
   if (state_ != State::Initialized) throw Error(Status::SPHDEM_ERR_STATE, "step: initialize the solver first");
   std::string lim;
-  auto tdt = std::make_unique<ScopedTimer>(prof_["timeStep"]);
-  const double dt_stable = stable_dt(&lim);
-  tdt.reset();
+  double dt_stable;
+  {
+    ScopedTimer tdt(prof_["timeStep"]);
+    dt_stable = stable_dt(&lim);
+  }
   if (!(dt > 0)) {
     if (mdl_.adjust_dt) {
       dt = dt_stable;

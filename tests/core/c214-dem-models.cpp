@@ -295,6 +295,7 @@ static void test_restart_with_friction(void**) {
   b.initialize();
   for (int k = 0; k < 2000; ++k) b.step_once();
   std::remove(file.c_str());
+  std::remove("c214_restart.xdmf");  // written beside the checkpoint
   std::size_t springs = 0;
   for (const auto& h : a.grains().hist) springs += h.size();
   const auto& ga = a.grains();
@@ -310,8 +311,8 @@ static void test_restart_with_friction(void**) {
 }
 
 // The blow-up guard restores the last good state, the grains' tangential springs included (the
-// backup keeps them flat, not as one vector per grain): a non-finite host force provokes the
-// failure in the middle of a step (an acceleration that overflows) of a pile with friction and rolling resistance.
+// backup keeps them flat, not as one vector per grain): a host force of 1e308 N, whose
+// acceleration overflows, makes a step of a pile with friction and rolling resistance fail.
 static void test_guard_restores_springs(void**) {
   Solver a;
   friction_pile_setup(a);
@@ -352,9 +353,10 @@ static void test_guard_restores_springs(void**) {
 
 int main() {
   const CMUnitTest tests[] = {
-      cmocka_unit_test(test_hertz_elastic_impact), cmocka_unit_test(test_guard_restores_springs), cmocka_unit_test(test_sliding_to_rolling),
+      cmocka_unit_test(test_hertz_elastic_impact), cmocka_unit_test(test_sliding_to_rolling),
       cmocka_unit_test(test_rolling_resistance),   cmocka_unit_test(test_momentum_with_friction),
       cmocka_unit_test(test_substeps_restitution), cmocka_unit_test(test_restart_with_friction),
+      cmocka_unit_test(test_guard_restores_springs),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
