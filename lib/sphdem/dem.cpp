@@ -12,9 +12,10 @@
 
 namespace sphdem {
 
-void Solver::pack_grains(GrainPacked& g, double range) {
+void Solver::pack_grains(GrainPacked& g, double range, bool natural) {
   const int nt = resolve_threads(mdl_.threads);
   const std::size_t n = gr_.size();
+  g.natural = natural;
   g.cand.clear();
   for (std::size_t i = 0; i < n; ++i) g.cand.push_back({static_cast<std::int32_t>(i), {0, 0, 0}});
   make_ghosts(gr_.x, box_, range, g.cand, false);
@@ -35,15 +36,34 @@ void Solver::pack_grains(GrainPacked& g, double range) {
   g.src.resize(nc);
   g.owned_slot.resize(n);
   const std::int64_t nci = static_cast<std::int64_t>(nc);
+  if (natural) {
+    // slots in candidate order (the owned grains first, in their own order, then the images); the
+    // grid's order serves the search only, through the positions copied in grid order
+    rs(g.bx); rs(g.by); rs(g.bz);
+#pragma omp parallel for schedule(static) num_threads(threads_for(nci, nt))
+    for (std::int64_t s = 0; s < nci; ++s) {
+      const std::int32_t i = g.cand[s].src;
+      g.d[s] = gr_.d[i];
+      g.m[s] = gr_.m[i];
+      g.V[s] = kPi * gr_.d[i] * gr_.d[i] * gr_.d[i] / 6.0;
+      g.src[s] = i;
+      if (s < static_cast<std::int64_t>(n)) g.owned_slot[i] = static_cast<std::int32_t>(s);
+      const Vec3& p = g.pos[g.order[s]];
+      g.bx[s] = p[0];
+      g.by[s] = p[1];
+      g.bz[s] = p[2];
+    }
+  } else {
 #pragma omp parallel for schedule(static) num_threads(nt)
-  for (std::int64_t s = 0; s < nci; ++s) {
-    const std::int32_t c = g.order[s];
-    const std::int32_t i = g.cand[c].src;
-    g.d[s] = gr_.d[i];
-    g.m[s] = gr_.m[i];
-    g.V[s] = kPi * gr_.d[i] * gr_.d[i] * gr_.d[i] / 6.0;
-    g.src[s] = i;
-    if (static_cast<std::size_t>(c) < n) g.owned_slot[i] = static_cast<std::int32_t>(s);
+    for (std::int64_t s = 0; s < nci; ++s) {
+      const std::int32_t c = g.order[s];
+      const std::int32_t i = g.cand[c].src;
+      g.d[s] = gr_.d[i];
+      g.m[s] = gr_.m[i];
+      g.V[s] = kPi * gr_.d[i] * gr_.d[i] * gr_.d[i] / 6.0;
+      g.src[s] = i;
+      if (static_cast<std::size_t>(c) < n) g.owned_slot[i] = static_cast<std::int32_t>(s);
+    }
   }
   fill_grain_slots(g);
 }
@@ -58,7 +78,7 @@ void Solver::fill_grain_slots(GrainPacked& g) {
   const std::int64_t nci = static_cast<std::int64_t>(g.src.size());
 #pragma omp parallel for schedule(static) num_threads(threads_for(nci, nt))
   for (std::int64_t s = 0; s < nci; ++s) {
-    const PackSource& c = g.cand[g.order[s]];
+    const PackSource& c = g.cand[g.natural ? s : g.order[s]];
     const std::int32_t i = c.src;
     const Vec3 x = gr_.x[i] + Vec3(c.shift[0] * L[0], c.shift[1] * L[1], c.shift[2] * L[2]);
     g.x[s] = x[0];
@@ -93,7 +113,10 @@ void Solver::update_contact_pack(double dmax) {
     fill_grain_slots(g);
     return;
   }
-  pack_grains(g, dmax + skin);
+  backup_springs_to_flat();
+  springs_to_cold();  // the springs leave the old list's entries (the new list takes them back)
+  ++cl.epoch;
+  pack_grains(g, dmax + skin, true);
   ++cl.builds;
   cl.dmax = dmax;
   cl.gen = grain_gen_;
@@ -101,6 +124,8 @@ void Solver::update_contact_pack(double dmax) {
   cl.start.assign(static_cast<std::size_t>(n) + 1, 0);
   if (static_cast<int>(scratch_.size()) < nt) scratch_.resize(nt);
   const double *__restrict GX = g.x.data(), *__restrict GY = g.y.data(), *__restrict GZ = g.z.data();
+  const double *__restrict BX = g.bx.data(), *__restrict BY = g.by.data(), *__restrict BZ = g.bz.data();
+  const std::int32_t* __restrict ORD = g.order.data();
   // the key of each packed slot: the source grain's id, then the image; a pair is listed by the
   // grain whose own key is the smaller of the two (a grain and its own image: by the image's sign)
   {
@@ -108,7 +133,7 @@ void Solver::update_contact_pack(double dmax) {
     cl.key.resize(static_cast<std::size_t>(nc));
 #pragma omp parallel for schedule(static) num_threads(threads_for(nc, nt))
     for (std::int64_t s = 0; s < nc; ++s) {
-      const PackSource& c = g.cand[g.order[s]];
+      const PackSource& c = g.cand[s];
       cl.key[s] = static_cast<std::int64_t>(gr_.id[c.src]) * 27 + (c.shift[0] + 1) * 9 + (c.shift[1] + 1) * 3 + (c.shift[2] + 1);
     }
   }
@@ -120,19 +145,19 @@ void Solver::update_contact_pack(double dmax) {
       NeighbourScratch& nb = scratch(omp_thread());
 #pragma omp for schedule(dynamic, 64)
       for (std::int64_t i = 0; i < n; ++i) {
-        const std::int32_t si = g.owned_slot[i];
-        const double xi = g.x[si], yi = g.y[si], zi = g.z[si], ri = 0.5 * g.d[si];
+        const std::int64_t si = i;  // natural slots: the owned grain i is slot i
+        const double xi = GX[si], yi = GY[si], zi = GZ[si], ri = 0.5 * g.d[si];
         const double cr = ri + 0.5 * dmax + skin;
         int cnt = 0;
         g.grid.for_ranges(Vec3(xi, yi, zi), [&](std::int32_t b, std::int32_t en) {
           nb.ensure(cnt + (en - b));
-          cnt = filter_range_const(GX, GY, GZ, b, en, xi, yi, zi, cr * cr, nb.idx.data(), cnt);
+          cnt = filter_range_const(BX, BY, BZ, b, en, xi, yi, zi, cr * cr, nb.idx.data(), cnt);
         });
         std::int32_t* out = pass == 1 ? cl.slot.data() + cl.start[i] : nullptr;
         std::int32_t k = 0;
         const std::int64_t kown = KEY[si];
         for (int c = 0; c < cnt; ++c) {
-          const std::int32_t s = nb.idx[c];
+          const std::int32_t s = ORD[nb.idx[c]];
           if (KEY[s] <= kown) continue;  // the other grain lists it (or it is this grain's slot)
           const double dx = xi - GX[s], dy = yi - GY[s], dz = zi - GZ[s];
           const double reach = ri + 0.5 * g.d[s] + skin;
@@ -199,26 +224,177 @@ void Solver::remap_contact_list(const std::vector<std::int32_t>& order) {
     ++grain_gen_;
     return;
   }
+  backup_springs_to_flat();
+  ++cl.epoch;
   GrainPacked& g = gpc_;
-  std::vector<std::int32_t> inv(n), owned(n), start(n + 1), slot(cl.slot.size());
+  // natural slots: the owned grains' slots follow them (slot o becomes inv[o]), the images keep
+  // theirs and name their grain's new index
+  std::vector<std::int32_t> inv(n), start(n + 1), slot(cl.slot.size());
   std::vector<Vec3> xr(n);
   for (std::size_t i = 0; i < n; ++i) inv[order[i]] = static_cast<std::int32_t>(i);
-  for (PackSource& c : g.cand) c.src = inv[c.src];
-  for (std::int32_t& s : g.src) s = inv[s];
+  const std::int32_t ni = static_cast<std::int32_t>(n);
+  auto new_slot = [&](std::int32_t s) { return s < ni ? inv[s] : s; };
+  for (std::size_t c = n; c < g.cand.size(); ++c) g.cand[c].src = inv[g.cand[c].src];
+  for (std::size_t s = 0; s < g.src.size(); ++s) g.src[s] = s < n ? static_cast<std::int32_t>(s) : inv[g.src[s]];
+  auto permute_owned = [&](std::vector<double>& v) {
+    std::vector<double> tmp(v.begin(), v.begin() + ni);
+    for (std::size_t i = 0; i < n; ++i) v[i] = tmp[order[i]];
+  };
+  permute_owned(g.d); permute_owned(g.m); permute_owned(g.V);
+  {
+    std::vector<std::int64_t> tmp(cl.key.begin(), cl.key.begin() + ni);
+    for (std::size_t i = 0; i < n; ++i) cl.key[i] = tmp[order[i]];
+  }
+  const bool hot = springs_hot_;
+  std::vector<Vec3> spr(hot ? cl.spr.size() : 0);
+  std::vector<std::uint8_t> son(hot ? cl.son.size() : 0);
   start[0] = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const std::int32_t o = order[i];
-    owned[i] = g.owned_slot[o];
     xr[i] = cl.x_ref[o];
     const std::int32_t b = cl.start[o], e = cl.start[o + 1];
-    std::copy(cl.slot.begin() + b, cl.slot.begin() + e, slot.begin() + start[i]);
+    for (std::int32_t c = b; c < e; ++c) slot[start[i] + (c - b)] = new_slot(cl.slot[c]);
+    if (hot) {
+      std::copy(cl.spr.begin() + b, cl.spr.begin() + e, spr.begin() + start[i]);
+      std::copy(cl.son.begin() + b, cl.son.begin() + e, son.begin() + start[i]);
+    }
     start[i + 1] = start[i] + (e - b);
   }
-  g.owned_slot.swap(owned);
+  if (hot) {
+    cl.spr.swap(spr);
+    cl.son.swap(son);
+    const std::size_t np = mdl_.planes.size();
+    std::vector<Vec3> ps(cl.pspr.size());
+    std::vector<std::uint8_t> po(cl.pon.size());
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t q = 0; q < np; ++q) {
+        ps[i * np + q] = cl.pspr[order[i] * np + q];
+        po[i * np + q] = cl.pon[order[i] * np + q];
+      }
+    cl.pspr.swap(ps);
+    cl.pon.swap(po);
+    hist_mirrored_ = false;
+  }
   cl.x_ref.swap(xr);
   cl.start.swap(start);
   cl.slot.swap(slot);
   build_incoming();
+}
+
+// The tangential springs have two homes: the contact list's entries (and one per grain and wall
+// plane) while the list stands, where the contact loop reads and writes them in place
+// ('springs_hot_'), and gr_.hist, per grain (partner id, spring), which files, the blow-up backup,
+// added or removed grains and the host see. springs_from_hist() moves them into a valid list (at
+// the first contact evaluation after a build); springs_to_hist() writes the per-grain view from
+// the list (the evaluating grain's contacts in the list's order, then its planes);
+// springs_to_cold() makes gr_.hist the only home again, before the list is rebuilt or the grains'
+// indices change.
+void Solver::springs_from_hist() {
+  ContactList& cl = cl_;
+  const GrainPacked& g = gpc_;
+  const std::int64_t n = static_cast<std::int64_t>(gr_.size());
+  const std::size_t np = mdl_.planes.size();
+  const int nt = resolve_threads(mdl_.threads);
+  cl.spr.assign(cl.slot.size(), Vec3::Zero());
+  cl.son.assign(cl.slot.size(), 0);
+  cl.pspr.assign(static_cast<std::size_t>(n) * np, Vec3::Zero());
+  cl.pon.assign(static_cast<std::size_t>(n) * np, 0);
+  if (static_cast<std::int64_t>(gr_.hist.size()) == n) {
+#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt))
+    for (std::int64_t i = 0; i < n; ++i) {
+      std::vector<ContactHistory>& h = gr_.hist[i];
+      if (h.empty()) continue;
+      for (std::int32_t c = cl.start[i]; c < cl.start[i + 1]; ++c) {
+        const Index partner = gr_.id[g.src[cl.slot[c]]];
+        for (const ContactHistory& e : h)
+          if (e.partner == partner) {
+            cl.spr[c] = e.xi;
+            cl.son[c] = 1;
+            break;
+          }
+      }
+      for (std::size_t q = 0; q < np; ++q)
+        for (const ContactHistory& e : h)
+          if (e.partner == -1 - static_cast<Index>(q)) {
+            cl.pspr[i * np + q] = e.xi;
+            cl.pon[i * np + q] = 1;
+            break;
+          }
+      std::vector<ContactHistory>().swap(h);  // one home at a time: no memory held twice
+    }
+  }
+  springs_hot_ = true;
+  hist_mirrored_ = false;
+}
+
+void Solver::springs_to_hist() {
+  if (!springs_hot_ || hist_mirrored_) return;
+  const ContactList& cl = cl_;
+  const GrainPacked& g = gpc_;
+  const std::int64_t n = static_cast<std::int64_t>(gr_.size());
+  const std::size_t np = mdl_.planes.size();
+  const int nt = resolve_threads(mdl_.threads);
+  gr_.hist.resize(static_cast<std::size_t>(n));
+#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt))
+  for (std::int64_t i = 0; i < n; ++i) {
+    std::vector<ContactHistory>& h = gr_.hist[i];
+    h.clear();
+    for (std::int32_t c = cl.start[i]; c < cl.start[i + 1]; ++c)
+      if (cl.son[c]) h.push_back(ContactHistory{gr_.id[g.src[cl.slot[c]]], cl.spr[c]});
+    for (std::size_t q = 0; q < np; ++q)
+      if (cl.pon[i * np + q]) h.push_back(ContactHistory{-1 - static_cast<Index>(q), cl.pspr[i * np + q]});
+  }
+  hist_mirrored_ = true;
+}
+
+void Solver::springs_to_cold() {
+  if (!springs_hot_) return;
+  springs_to_hist();
+  springs_hot_ = false;
+}
+
+// The springs in the backup's flat form (per grain: count, then partner id and spring), from
+// whichever home holds them.
+void Solver::springs_flat(std::vector<std::int32_t>& st, std::vector<ContactHistory>& flat) const {
+  const std::size_t n = springs_hot_ ? cl_.start.size() - 1 : gr_.hist.size();
+  st.resize(n + 1);
+  st[0] = 0;
+  if (!springs_hot_) {
+    for (std::size_t j = 0; j < n; ++j) st[j + 1] = st[j] + static_cast<std::int32_t>(gr_.hist[j].size());
+    flat.resize(static_cast<std::size_t>(st[n]));
+    ContactHistory* out = flat.data();
+    for (std::size_t j = 0; j < n; ++j) std::copy(gr_.hist[j].begin(), gr_.hist[j].end(), out + st[j]);
+    return;
+  }
+  const ContactList& cl = cl_;
+  const std::size_t np = mdl_.planes.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    std::int32_t k = 0;
+    for (std::int32_t c = cl.start[i]; c < cl.start[i + 1]; ++c) k += cl.son[c];
+    for (std::size_t q = 0; q < np; ++q) k += cl.pon[i * np + q];
+    st[i + 1] = st[i] + k;
+  }
+  flat.resize(static_cast<std::size_t>(st[n]));
+  for (std::size_t i = 0; i < n; ++i) {
+    ContactHistory* out = flat.data() + st[i];
+    for (std::int32_t c = cl.start[i]; c < cl.start[i + 1]; ++c)
+      if (cl.son[c]) *out++ = ContactHistory{cl.key[cl.slot[c]] / 27, cl.spr[c]};
+    for (std::size_t q = 0; q < np; ++q)
+      if (cl.pon[i * np + q]) *out++ = ContactHistory{-1 - static_cast<Index>(q), cl.pspr[i * np + q]};
+  }
+}
+
+// The backup holds a copy of the list's spring arrays: write them in the flat per-grain form while
+// the list still has the structure they belong to (its keys name the partners, so this works also
+// after the grains' arrays were permuted).
+void Solver::backup_springs_to_flat() {
+  if (!(backup_.valid && backup_.hot)) return;
+  if (backup_.epoch != cl_.epoch) throw Error(Status::SPHDEM_ERR_INTERNAL, "backup: the contact list changed before its springs were saved");
+  ContactList& cl = cl_;
+  cl.spr.swap(backup_.spr); cl.son.swap(backup_.son); cl.pspr.swap(backup_.pspr); cl.pon.swap(backup_.pon);
+  springs_flat(backup_.hist_start, backup_.hist_flat);
+  cl.spr.swap(backup_.spr); cl.son.swap(backup_.son); cl.pspr.swap(backup_.pspr); cl.pon.swap(backup_.pon);
+  backup_.hot = false;
 }
 
 void Solver::stage_grain_pack() {
@@ -231,7 +407,7 @@ void Solver::stage_grain_pack() {
       hc = 0;
       for (double h : fl_.h) hc = std::max(hc, h);
     }
-    pack_grains(gpk_, std::max(2.0 * hc, dmax));
+    pack_grains(gpk_, std::max(2.0 * hc, dmax), false);
   }
 }
 
@@ -318,11 +494,22 @@ void Solver::contacts_loop() {
   const double dt = contact_dt_;  // slip accumulates over the time the grains moved
   const double dt_roll = dt_pending_;
   double omax = 0.0;
-  if (static_cast<int>(scratch_.size()) < nt) scratch_.resize(nt);
   const std::size_t ne = cl.slot.size();
   cl.pf.resize(ne);
   if constexpr (Rot) cl.ptj.resize(ne);
   Vec3 *__restrict PF = cl.pf.data(), *__restrict PTJ = Rot ? cl.ptj.data() : nullptr;
+  const std::size_t np = planes.size();
+  // the springs live in the list's entries (and per grain and plane) while the list stands: no
+  // search, no per-grain allocation (the history's other home, gr_.hist, is filled on demand)
+  Vec3 *__restrict SPR = nullptr, *__restrict PSPR = nullptr;
+  std::uint8_t *__restrict SON = nullptr, *__restrict PON = nullptr;
+  if constexpr (Fric) {
+    if (!springs_hot_) springs_from_hist();
+    SPR = cl.spr.data();
+    SON = cl.son.data();
+    PSPR = cl.pspr.data();
+    PON = cl.pon.data();
+  }
   const double *__restrict GX = g.x.data(), *__restrict GY = g.y.data(), *__restrict GZ = g.z.data();
   // Pass 1: each grain evaluates the pairs of its half of the list (the force on it, and on the
   // partner the opposite force, stored per entry) and its wall planes, and keeps the springs of
@@ -331,10 +518,9 @@ void Solver::contacts_loop() {
   // sums do not depend on the number of threads.
 #pragma omp parallel num_threads(nt) reduction(max : omax)
   {
-  NeighbourScratch& nb = scratch(omp_thread());
 #pragma omp for schedule(dynamic, 64)
   for (std::int64_t i = 0; i < n; ++i) {
-    const std::int32_t si = g.owned_slot[i];
+    const std::int64_t si = i;  // natural slots
     const Vec3 xi(g.x[si], g.y[si], g.z[si]);
     const Vec3 vi(g.vx[si], g.vy[si], g.vz[si]);
     const double ri = 0.5 * g.d[si], mi = g.m[si];
@@ -344,22 +530,17 @@ void Solver::contacts_loop() {
     // The springs are updated in place: each contact found now takes its spring from the grain's
     // list (nb.flag marks it) or appends a new one; springs whose contact ended are dropped after
     // the search. No allocation once the lists are warm.
-    std::vector<ContactHistory>* hist = nullptr;
-    std::size_t nold = 0;
     Vec3 wi = Vec3::Zero(), vmi = Vec3::Zero();
     if constexpr (Rot) wi = gr_.w[i];
-    if constexpr (Fric) {
-      hist = &gr_.hist[i];
-      nold = hist->size();
-      nb.flag.assign(nold, 0);
-      vmi = gr_.v[i];
-    }
+    if constexpr (Fric) vmi = gr_.v[i];
     const double Ii = 0.1 * mi * g.d[si] * g.d[si];
     // li, lj: lever arms from the centres to the contact point (the middle of a pair's overlap, the
     // plane's surface), so that the contact torques and the force couple conserve angular momentum.
     // Returns the force on this grain; tqi, tqj: the torques on this grain and on the partner.
+    // spring, on: the contact's tangential spring and whether it held one (friction only)
     auto contact = [&](const Vec3& nij, double delta, double ddot, double R, double mred, const Vec3& vmj,
-                       const Vec3& wj, double li, double lj, double Ij, Index partner, Vec3& tqi, Vec3& tqj) {
+                       const Vec3& wj, double li, double lj, double Ij, Vec3* spring, std::uint8_t* on, Vec3& tqi,
+                       Vec3& tqj) {
       double kt = 0, beta = 0;
       const double fn = law.normal(delta, ddot, R, mred, kt, beta);
       Vec3 fc = fn * nij;
@@ -371,15 +552,10 @@ void Solver::contacts_loop() {
       if constexpr (Fric) {
         const Vec3 vrel = (vmi - vmj) - (li * wi + lj * wj).cross(nij);
         const Vec3 vt = vrel - vrel.dot(nij) * nij;
-        std::size_t q = 0;
-        while (q < nold && (*hist)[q].partner != partner) ++q;
-        if (q == nold) {
-          q = hist->size();
-          hist->push_back(ContactHistory{partner, Vec3::Zero()});
-        } else {
-          nb.flag[q] = 1;
-        }
-        const Vec3 ft = tangential((*hist)[q].xi, nij, vt, dt, kt_ratio * kt, sqrt_ratio * beta, mu, fn);
+        Vec3 xs = *on ? *spring : Vec3::Zero();  // a new contact starts with a relaxed spring
+        const Vec3 ft = tangential(xs, nij, vt, dt, kt_ratio * kt, sqrt_ratio * beta, mu, fn);
+        *spring = xs;
+        *on = 1;
         fc += ft;
         tqi = (-li * nij).cross(ft);
         tqj = (-lj * nij).cross(ft);  // the partner feels -ft at lever arm +lj n
@@ -410,6 +586,7 @@ void Solver::contacts_loop() {
       if (r2 >= sum_r * sum_r || r2 == 0.0) {
         PF[c].setZero();
         if constexpr (Rot) PTJ[c].setZero();
+        if constexpr (Fric) SON[c] = 0;  // the contact ended (or never began): no spring
         continue;
       }
       const double r = std::sqrt(r2);
@@ -422,7 +599,7 @@ void Solver::contacts_loop() {
       if constexpr (Rot) wj = gr_.w[j];
       Vec3 ti, tj;
       const Vec3 fc = contact(nij, delta, ddot, ri * rs / sum_r, mi * g.m[s] / (mi + g.m[s]), vmj, wj, ri - 0.5 * delta,
-                              rs - 0.5 * delta, 0.1 * g.m[s] * g.d[s] * g.d[s], gr_.id[j], ti, tj);
+                              rs - 0.5 * delta, 0.1 * g.m[s] * g.d[s] * g.d[s], SPR + c, SON + c, ti, tj);
       PF[c] = fc;
       f += fc;
       if constexpr (Rot) {
@@ -430,22 +607,19 @@ void Solver::contacts_loop() {
         tq += ti;
       }
     }
-    for (std::size_t q = 0; q < planes.size(); ++q) {
+    for (std::size_t q = 0; q < np; ++q) {
       const auto& pl = planes[q];
       const double dist = (xi - pl.p).dot(pl.n);
       const double delta = ri - dist;
-      if (delta <= 0) continue;
+      const std::size_t e = static_cast<std::size_t>(i) * np + q;
+      if (delta <= 0) {
+        if constexpr (Fric) PON[e] = 0;
+        continue;
+      }
       Vec3 ti, tj;
-      f += contact(pl.n, delta, -vi.dot(pl.n), ri, mi, Vec3::Zero(), Vec3::Zero(), dist, 0.0, 0.0,
-                   -1 - static_cast<Index>(q), ti, tj);
+      f += contact(pl.n, delta, -vi.dot(pl.n), ri, mi, Vec3::Zero(), Vec3::Zero(), dist, 0.0, 0.0, PSPR + e, PON + e,
+                   ti, tj);
       if constexpr (Rot) tq += ti;
-    }
-    if constexpr (Fric) {
-      // drop the springs of contacts that ended (kept order: the old survivors, then the new)
-      std::size_t w = 0;
-      for (std::size_t q = 0; q < hist->size(); ++q)
-        if (q >= nold || nb.flag[q]) (*hist)[w++] = (*hist)[q];
-      hist->resize(w);
     }
     gr_.f_contact[i] = f;
     if constexpr (Rot) gr_.torque[i] = tq;
@@ -465,6 +639,7 @@ void Solver::contacts_loop() {
   }
   }
   max_overlap_ = omax;
+  if constexpr (Fric) hist_mirrored_ = false;
 }
 
 void Solver::stage_contacts() {

@@ -112,6 +112,7 @@ Index Solver::add_grains(std::size_t n, const double* x, const double* v, const 
     if (!(ri > 0) || !std::isfinite(ri)) throw Error(Status::SPHDEM_ERR_RANGE, "grain " + std::to_string(i) + ": density must be positive");
   }
   const Index first = next_id_[1];
+  springs_to_cold();
   ++grain_gen_;  // the contact list no longer covers every grain
   for (std::size_t i = 0; i < n; ++i) {
     const double di = d ? d[i] : d0, ri = rho_p ? rho_p[i] : r0;
@@ -176,6 +177,7 @@ std::size_t Solver::remove(Phase ph, std::size_t n, const Index* ids) {
   } else if (ph == Phase::Grain) {
     auto k = mark(gr_.id);
     removed = std::count(k.begin(), k.end(), 1);
+    springs_to_cold();
     ++grain_gen_;
     erase_marked(gr_.id, k); erase_marked(gr_.x, k); erase_marked(gr_.v, k); erase_marked(gr_.a, k);
     erase_marked(gr_.d, k); erase_marked(gr_.m, k); erase_marked(gr_.rho_p, k);
@@ -740,6 +742,43 @@ void permute(std::vector<T>& v, const std::vector<std::int32_t>& order) {
 }
 }  // namespace
 
+namespace {
+// Spreads the low 21 bits of v so that two zero bits separate each (for a 3-D Morton key).
+inline std::uint64_t spread3(std::uint64_t v) {
+  v &= 0x1fffff;
+  v = (v | v << 32) & 0x1f00000000ffffULL;
+  v = (v | v << 16) & 0x1f0000ff0000ffULL;
+  v = (v | v << 8) & 0x100f00f00f00f00fULL;
+  v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+  v = (v | v << 2) & 0x1249249249249249ULL;
+  return v;
+}
+// The points in the Z-order (Morton) of cells of size 'cell', ties kept in their current order:
+// neighbours in all three directions stay close in memory, where a row-by-row order puts the
+// cells above and below a whole layer away (for the grains' contact loop, a layer of a wide bed is
+// larger than the core's cache).
+void morton_order(const std::vector<Vec3>& x, double cell, std::vector<std::int32_t>& order) {
+  const std::size_t n = x.size();
+  Vec3 lo = x[0];
+  for (const Vec3& p : x) lo = lo.cwiseMin(p);
+  const double inv = 1.0 / cell;
+  std::vector<std::pair<std::uint64_t, std::int32_t>> key(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!x[i].allFinite()) throw NumericError("grain " + std::to_string(i) + ": position not finite (NaN or inf) while re-sorting the grains");
+    std::uint64_t k = 0;
+    for (int ax = 0; ax < 3; ++ax) {
+      const double c = std::floor((x[i][ax] - lo[ax]) * inv);
+      const std::uint64_t ci = c < 0 ? 0 : (c > 2097151.0 ? 2097151u : static_cast<std::uint64_t>(c));
+      k |= spread3(ci) << ax;
+    }
+    key[i] = {k, static_cast<std::int32_t>(i)};
+  }
+  std::sort(key.begin(), key.end());
+  order.resize(n);
+  for (std::size_t i = 0; i < n; ++i) order[i] = key[i].second;
+}
+}  // namespace
+
 void Solver::sort_particles() {
   ScopedTimer tm(prof_["sort"]);
   // Cell key from the current state only (so a restart sorts identically).
@@ -765,8 +804,7 @@ void Solver::sort_particles() {
     double dmax = 0;
     for (double d : gr_.d) dmax = std::max(dmax, d);
     std::vector<std::int32_t> order;
-    CellGrid g;
-    g.build(gr_.x, dmax, order);
+    morton_order(gr_.x, dmax, order);
     permute(gr_.id, order); permute(gr_.x, order); permute(gr_.v, order); permute(gr_.a, order);
     permute(gr_.d, order); permute(gr_.m, order); permute(gr_.rho_p, order);
     permute(gr_.f_contact, order); permute(gr_.f_fluid, order); permute(gr_.f_drag, order);
@@ -815,18 +853,19 @@ void Solver::save_backup() {
   par_copy(g.torque, gr_.torque, nt);
   // the springs, flat: copying one vector per grain was a tenth of a settled bed's step
   g.hist.clear();
+  backup_.hot = false;
   if (gr_.hist.empty()) {
     backup_.hist_start.clear();
     backup_.hist_flat.clear();
+  } else if (springs_hot_) {
+    // the springs where they are: a copy of the list's arrays (turned into the flat form only if
+    // the list changes before the step ends)
+    par_copy(backup_.spr, cl_.spr, nt); par_copy(backup_.pspr, cl_.pspr, nt);
+    par_copy(backup_.son, cl_.son, nt); par_copy(backup_.pon, cl_.pon, nt);
+    backup_.hot = true;
+    backup_.epoch = cl_.epoch;
   } else {
-    const std::size_t n = gr_.hist.size();
-    std::vector<std::int32_t>& st = backup_.hist_start;
-    st.resize(n + 1);
-    st[0] = 0;
-    for (std::size_t j = 0; j < n; ++j) st[j + 1] = st[j] + static_cast<std::int32_t>(gr_.hist[j].size());
-    backup_.hist_flat.resize(static_cast<std::size_t>(st[n]));
-    ContactHistory* out = backup_.hist_flat.data();
-    for (std::size_t j = 0; j < n; ++j) std::copy(gr_.hist[j].begin(), gr_.hist[j].end(), out + st[j]);
+    springs_flat(backup_.hist_start, backup_.hist_flat);
   }
   static_assert(sizeof(GrainSet) == 24 * sizeof(std::vector<double>), "save_backup: copy every GrainSet field");
   backup_.valid = true;
@@ -838,7 +877,17 @@ void Solver::restore_backup() {
   fl_.id.swap(backup_.fl.id); fl_.x.swap(backup_.fl.x); fl_.v.swap(backup_.fl.v); fl_.a.swap(backup_.fl.a);
   fl_.m.swap(backup_.fl.m); fl_.rho.swap(backup_.fl.rho); fl_.drho.swap(backup_.fl.drho);
   fl_.h.swap(backup_.fl.h); fl_.P.swap(backup_.fl.P); fl_.eps.swap(backup_.fl.eps);
+  if (backup_.hot) {
+    // the list still has the structure of the backup's springs: put them back and write them
+    // out per grain (gr_ is still the failed step's, in the same order)
+    cl_.spr.swap(backup_.spr); cl_.son.swap(backup_.son); cl_.pspr.swap(backup_.pspr); cl_.pon.swap(backup_.pon);
+    springs_hot_ = true;
+    springs_flat(backup_.hist_start, backup_.hist_flat);
+    backup_.hot = false;
+  }
   gr_ = backup_.gr;
+  springs_hot_ = false;  // the backup's springs are the only ones (the list is rebuilt)
+  hist_mirrored_ = false;
   if (!backup_.hist_start.empty()) {
     const std::size_t n = backup_.hist_start.size() - 1;
     gr_.hist.assign(n, {});
@@ -1082,7 +1131,10 @@ void Solver::field_set(Phase ph, const std::string& n, const double* in) {
     else if (n == "density") get_s(fl_.rho, true);
     else throw Error(Status::SPHDEM_ERR_ARG, "fluid field '" + n + "' is derived and cannot be set");
   } else if (ph == Phase::Grain) {
-    if (n == "diameter" || n == "density") ++grain_gen_;  // the contact packing holds d and m
+    if (n == "diameter" || n == "density") {
+      springs_to_cold();
+      ++grain_gen_;
+    }  // the contact packing holds d and m
     if (n == "position") get_v(gr_.x);
     else if (n == "velocity") get_v(gr_.v);
     else if (n == "externalForce") get_v(gr_.f_ext);

@@ -125,7 +125,11 @@ class Solver {
   Profile& profile() { return prof_; }
 
   const FluidSet& fluid() const { return fl_; }
-  const GrainSet& grains() const { return gr_; }
+  // (the springs are copied into gr_.hist first where the contact list holds them)
+  const GrainSet& grains() const {
+    const_cast<Solver*>(this)->springs_to_hist();
+    return gr_;
+  }
   const WallSet& walls() const { return wl_; }
   FluidSet& fluid_mut() { return fl_; }
   GrainSet& grains_mut() { return gr_; }
@@ -239,10 +243,15 @@ class Solver {
     std::vector<PackSource> cand;
     std::vector<std::int32_t> order;
     CellGrid grid;
+    // natural: the slots are the candidates in their own order (owned grain i is slot i, then the
+    // images), and bx/by/bz hold the positions in the grid's order for the search; otherwise the
+    // slots are in the grid's order
+    bool natural = false;
+    std::vector<double> bx, by, bz;
   };
   GrainPacked gpc_;  // for contacts (cell ~ d + skin)
   GrainPacked gpk_;  // for coupling (cell ~ 2 h_c)
-  void pack_grains(GrainPacked& g, double range);
+  void pack_grains(GrainPacked& g, double range, bool natural);
   void fill_grain_slots(GrainPacked& g);  // positions and velocities of the packed slots from gr_
   // Verlet list of the contacts, a half list: per grain (CSR over gr_ order), the packed slots of
   // gpc_ closer than r_i + r_j + skin when it was built whose key (partner id, periodic image) is
@@ -257,16 +266,26 @@ class Solver {
     std::vector<std::int32_t> in_start, in_entry;
     std::vector<std::int64_t> key;  // per packed slot: partner id * 27 + image code
     std::vector<Vec3> pf, ptj;
+    std::vector<Vec3> spr, pspr;         // springs per entry, per grain and plane (friction)
+    std::vector<std::uint8_t> son, pon;  // whether that contact holds a spring
     std::vector<Vec3> x_ref;
     double dmax = 0;  // the largest diameter at the build (the skin is a fixed fraction of it)
     std::uint64_t gen = 0;
     bool valid = false;
     long long builds = 0;
+    std::uint64_t epoch = 0;  // bumped at every build and re-sort (the entries' meaning changes)
   } cl_;
   std::uint64_t grain_gen_ = 0;  // bumped whenever the grains' indices or sizes change
   void update_contact_pack(double dmax);
   void remap_contact_list(const std::vector<std::int32_t>& order);  // the grains are re-sorted
   void build_incoming();  // in_start/in_entry from start/slot
+  bool springs_hot_ = false;     // the springs live in cl_ (else in gr_.hist)
+  bool hist_mirrored_ = false;   // gr_.hist holds a current copy of the springs in cl_
+  void springs_from_hist();
+  void springs_to_hist();
+  void springs_to_cold();
+  void springs_flat(std::vector<std::int32_t>& st, std::vector<ContactHistory>& flat) const;
+  void backup_springs_to_flat();  // before the list's entries change meaning mid-step
   struct Backup {
     double t = 0;
     long long nstep = 0;
@@ -274,6 +293,13 @@ class Solver {
     GrainSet gr;  // every field but hist, which is kept flat (one copy, no per-grain vectors):
     std::vector<std::int32_t> hist_start;  // per grain, CSR over hist_flat
     std::vector<ContactHistory> hist_flat;
+    // or, where the contact list held the springs: a copy of its spring arrays, valid while the
+    // list keeps the structure it had ('epoch'); a re-sort or a rebuild during the step first turns
+    // it into the flat form above (hot = false)
+    bool hot = false;
+    std::uint64_t epoch = 0;
+    std::vector<Vec3> spr, pspr;
+    std::vector<std::uint8_t> son, pon;
     bool valid = false;
   } backup_;
   double neighbour_sum_ = 0;

@@ -21,7 +21,8 @@
 //
 // The measured phase starts after `warmup` further steps (default 20, the same after a settle and
 // after a load).
-// Usage: bench_settle nx=25 ny=25 nz=16 nsettle=3000 nrun=2000 warmup=20 threads=1 [save=F | load=F]
+// Usage: bench_settle nx=25 ny=25 nz=16 nsettle=3000 nrun=2000 warmup=20 threads=1 [skin=S] [save=F | load=F]
+// (skin: the contact list's skin as a fraction of d; LAMMPS's input has 0.2, the solver's default is 0.1)
 // Prints one "RESULT key=value ..." line: grain-steps/s of each phase; the contacts at the end of
 // the measured phase counted from the positions (grain pairs with r < d, counted from both
 // grains, plus floor contacts; sphdem's half list evaluates each pair once); VmHWM.
@@ -80,6 +81,7 @@ int main(int argc, char** argv) {
   const int threads = static_cast<int>(a.integer("threads", 1));
   const std::string save = a.str("save", ""), load = a.str("load", "");
   const int warmup = static_cast<int>(a.integer("warmup", 20));
+  const double skin = a.real("skin", -1.0);  // contactSkin (fraction of d); default: the solver's
   a.check_unused();
   const double sp = 1.1 * kD, Lx = nx * sp, Ly = ny * sp, Lz = (nz + 4) * sp;
   const double m = kRho * M_PI / 6.0 * kD * kD * kD;
@@ -105,6 +107,7 @@ int main(int argc, char** argv) {
   SPHDEM_CHECK(s, sphdem_param_set_bool(s, "system/controlDict/adjustTimeStep", 0));
   SPHDEM_CHECK(s, sphdem_param_set_real(s, "system/controlDict/deltaT", 1e-4));
   SPHDEM_CHECK(s, sphdem_param_set_int(s, "system/sphSchemes/parallel/threads", threads));
+  if (skin >= 0) SPHDEM_CHECK(s, sphdem_param_set_real(s, "system/sphSchemes/parallel/contactSkin", skin));
   if (!load.empty()) {
     SPHDEM_CHECK(s, sphdem_particles_read(s, load.c_str()));
   } else {
@@ -150,6 +153,7 @@ int main(int argc, char** argv) {
   }
   for (int i = 0; i < warmup; ++i) SPHDEM_CHECK(s, sphdem_step_once(s, 0, nullptr));
   const double ke_start = scenes::info(s, "kineticEnergy/grains");
+  const double builds0 = scenes::info(s, "contactListBuilds");
   const auto p0 = bench::profile_seconds(s);
   const auto t0 = std::chrono::steady_clock::now();
   for (int i = 0; i < nrun; ++i) SPHDEM_CHECK(s, sphdem_step_once(s, 0, nullptr));
@@ -157,6 +161,7 @@ int main(int argc, char** argv) {
   const auto p1 = bench::profile_seconds(s);
   const double ke = scenes::info(s, "kineticEnergy/grains");
   const double lost = scenes::info(s, "lost/grains");
+  const double builds = scenes::info(s, "contactListBuilds");
   const std::vector<double> x = scenes::field(s, SPHDEM_PHASE_GRAIN, "position");
   sphdem_destroy(&s);
   const long long rss = bench::peak_rss_kib();
@@ -181,6 +186,7 @@ int main(int argc, char** argv) {
       .add("peak_kib", rss)
       .add("kib_per_particle", static_cast<double>(rss) / static_cast<double>(ng))
       .add("lost", lost)
+      .add("list_builds", static_cast<long long>(builds - builds0))
       .add("stages", bench::stage_shares(p0, p1, sec))
       .print();
   return 0;

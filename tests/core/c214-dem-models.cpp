@@ -310,15 +310,28 @@ static void test_restart_with_friction(void**) {
   assert_true(springs > n);  // a pile: several contacts per grain
 }
 
-// The blow-up guard restores the last good state, the grains' tangential springs included (the
-// backup keeps them flat, not as one vector per grain): a host force of 1e308 N, whose
-// acceleration overflows, makes a step of a pile with friction and rolling resistance fail.
-static void test_guard_restores_springs(void**) {
+// The blow-up guard restores the last good state, the grains' tangential springs included: a host
+// force of 1e308 N, whose acceleration overflows, makes a step of a pile with friction and rolling
+// resistance fail. The springs live in the contact list's entries and the backup copies those
+// arrays; three failing steps: one that keeps the list as it is, one that re-sorts the grains
+// (the list's entries follow them) and one that rebuilds the list (a grain moved by the host by
+// more than the skin), so that each way the backup's springs come back is checked.
+static void guard_case(int presteps, bool move_grain) {
   Solver a;
   friction_pile_setup(a);
   const std::size_t n = add_friction_pile(a, 7, 3);
   a.initialize();
-  for (int k = 0; k < 2000; ++k) a.step_once();
+  for (int k = 0; k < presteps; ++k) a.step_once();
+  if (move_grain) {
+    std::vector<double> x(3 * n);
+    for (std::size_t j = 0; j < n; ++j)
+      for (int c = 0; c < 3; ++c) x[3 * j + c] = a.grains().x[j][c];
+    std::size_t top = 0;  // the highest grain: moved up by a diameter, it leaves its contacts
+    for (std::size_t j = 0; j < n; ++j)
+      if (x[3 * j + 2] > x[3 * top + 2]) top = j;
+    x[3 * top + 2] += 0.01;
+    a.field_set(Phase::Grain, "position", x.data());
+  }
   const GrainSet before = a.grains();
   const double t_good = a.time();
   std::size_t springs = 0;
@@ -348,7 +361,15 @@ static void test_guard_restores_springs(void**) {
       assert_true(g.hist[j][q].xi == before.hist[j][q].xi);
     }
   }
-  std::printf("guard: pile of %zu grains with %zu springs restored bitwise after a host force that overflows\n", n, springs);
+  std::printf("guard (%s): pile of %zu grains with %zu springs restored bitwise after a host force that overflows\n",
+              move_grain ? "the failing step rebuilds the list" : (presteps % 20 == 19 ? "the failing step re-sorts" : "the list kept"),
+              n, springs);
+}
+
+static void test_guard_restores_springs(void**) {
+  guard_case(2000, false);  // the failing step keeps the list
+  guard_case(2019, false);  // the failing step is step 2020: a re-sort (every 20 steps) moves the entries
+  guard_case(2000, true);   // the failing step rebuilds the list
 }
 
 int main() {
