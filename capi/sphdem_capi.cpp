@@ -453,7 +453,9 @@ int sphdem_info_string(const sphdem_solver* s, const char* key, char* buffer, in
     else if (k == "profile") {
       std::ostringstream o;
       double total = 0;
-      for (const auto& e : c.profile().entries()) total += e.second.seconds;
+      // a name with a '/' times a part of another entry: not added twice
+      for (const auto& e : c.profile().entries())
+        if (e.first.find('/') == std::string::npos) total += e.second.seconds;
       o.setf(std::ios::fixed);
       o.precision(4);
       for (const auto& e : c.profile().entries())

@@ -32,7 +32,6 @@ void Solver::pack_grains(GrainPacked& g, double range, bool natural) {
   }
   g.grid.build(g.pos, range, g.order, 1, nt);
   auto rs = [nc](std::vector<double>& v) { v.resize(nc); };
-  rs(g.x); rs(g.y); rs(g.z); rs(g.vx); rs(g.vy); rs(g.vz); rs(g.d); rs(g.m); rs(g.V);
   g.src.resize(nc);
   g.owned_slot.resize(n);
   const std::int64_t nci = static_cast<std::int64_t>(nc);
@@ -40,12 +39,14 @@ void Solver::pack_grains(GrainPacked& g, double range, bool natural) {
     // slots in candidate order (the owned grains first, in their own order, then the images); the
     // grid's order serves the search only, through the positions copied in grid order
     rs(g.bx); rs(g.by); rs(g.bz);
+    g.cs.resize(nc);
 #pragma omp parallel for schedule(static) num_threads(threads_for(nci, nt))
     for (std::int64_t s = 0; s < nci; ++s) {
       const std::int32_t i = g.cand[s].src;
-      g.d[s] = gr_.d[i];
-      g.m[s] = gr_.m[i];
-      g.V[s] = kPi * gr_.d[i] * gr_.d[i] * gr_.d[i] / 6.0;
+      GrainPacked::Slot& q = g.cs[s];
+      q.r = 0.5 * gr_.d[i];
+      q.m = gr_.m[i];
+      q.I = 0.1 * gr_.m[i] * gr_.d[i] * gr_.d[i];
       g.src[s] = i;
       if (s < static_cast<std::int64_t>(n)) g.owned_slot[i] = static_cast<std::int32_t>(s);
       const Vec3& p = g.pos[g.order[s]];
@@ -54,6 +55,7 @@ void Solver::pack_grains(GrainPacked& g, double range, bool natural) {
       g.bz[s] = p[2];
     }
   } else {
+    rs(g.x); rs(g.y); rs(g.z); rs(g.vx); rs(g.vy); rs(g.vz); rs(g.d); rs(g.m); rs(g.V);
 #pragma omp parallel for schedule(static) num_threads(nt)
     for (std::int64_t s = 0; s < nci; ++s) {
       const std::int32_t c = g.order[s];
@@ -76,9 +78,37 @@ void Solver::fill_grain_slots(GrainPacked& g) {
   const double half = grain_half();
   const bool moving = t_ >= mdl_.release_time;
   const std::int64_t nci = static_cast<std::int64_t>(g.src.size());
+  if (g.natural) {
+    const bool rot = !gr_.w.empty(), fric = eff_.friction;
+#pragma omp parallel for schedule(static) num_threads(threads_for(nci, nt))
+    for (std::int64_t s = 0; s < nci; ++s) {
+      const PackSource& c = g.cand[s];
+      const std::int32_t i = c.src;
+      GrainPacked::Slot& q = g.cs[s];
+      const Vec3 x = gr_.x[i] + Vec3(c.shift[0] * L[0], c.shift[1] * L[1], c.shift[2] * L[2]);
+      q.x = x[0];
+      q.y = x[1];
+      q.z = x[2];
+      const Vec3 v = moving ? Vec3(gr_.v[i] + half * gr_.a[i]) : Vec3::Zero();
+      q.vx = v[0];
+      q.vy = v[1];
+      q.vz = v[2];
+      if (rot) {
+        q.wx = gr_.w[i][0];
+        q.wy = gr_.w[i][1];
+        q.wz = gr_.w[i][2];
+      }
+      if (fric) {
+        q.ux = gr_.v[i][0];
+        q.uy = gr_.v[i][1];
+        q.uz = gr_.v[i][2];
+      }
+    }
+    return;
+  }
 #pragma omp parallel for schedule(static) num_threads(threads_for(nci, nt))
   for (std::int64_t s = 0; s < nci; ++s) {
-    const PackSource& c = g.cand[g.natural ? s : g.order[s]];
+    const PackSource& c = g.cand[g.order[s]];
     const std::int32_t i = c.src;
     const Vec3 x = gr_.x[i] + Vec3(c.shift[0] * L[0], c.shift[1] * L[1], c.shift[2] * L[2]);
     g.x[s] = x[0];
@@ -113,8 +143,26 @@ void Solver::update_contact_pack(double dmax) {
     fill_grain_slots(g);
     return;
   }
+  ScopedTimer tb(prof_["grains.pack/rebuild"]);
   backup_springs_to_flat();
-  springs_to_cold();  // the springs leave the old list's entries (the new list takes them back)
+  // springs held by the old list: carried to the new one below (the grains keep their indices)
+  const bool carry = springs_hot_;
+  // (kept between builds: a build allocates nothing once they have grown)
+  std::vector<std::int32_t>& ostart = cl.old_start;
+  std::vector<Index>& opid = cl.old_pid;
+  std::vector<Vec3>& ospr = cl.old_spr;
+  std::vector<std::uint8_t>& oson = cl.old_son;
+  if (carry) {
+    if (static_cast<std::int64_t>(cl.start.size()) != n + 1)
+      throw Error(Status::SPHDEM_ERR_INTERNAL, "contact list: the springs' list does not cover the grains");
+    ostart = cl.start;
+    opid.resize(cl.slot.size());
+    const std::int64_t ne = static_cast<std::int64_t>(cl.slot.size());
+#pragma omp parallel for schedule(static) num_threads(threads_for(ne, nt))
+    for (std::int64_t c = 0; c < ne; ++c) opid[c] = cl.key[cl.slot[c]] / 27;
+    ospr.swap(cl.spr);
+    oson.swap(cl.son);
+  }
   ++cl.epoch;
   pack_grains(g, dmax + skin, true);
   ++cl.builds;
@@ -123,7 +171,7 @@ void Solver::update_contact_pack(double dmax) {
   cl.x_ref = gr_.x;
   cl.start.assign(static_cast<std::size_t>(n) + 1, 0);
   if (static_cast<int>(scratch_.size()) < nt) scratch_.resize(nt);
-  const double *__restrict GX = g.x.data(), *__restrict GY = g.y.data(), *__restrict GZ = g.z.data();
+  const GrainPacked::Slot* __restrict CS = g.cs.data();
   const double *__restrict BX = g.bx.data(), *__restrict BY = g.by.data(), *__restrict BZ = g.bz.data();
   const std::int32_t* __restrict ORD = g.order.data();
   // the key of each packed slot: the source grain's id, then the image; a pair is listed by the
@@ -138,48 +186,83 @@ void Solver::update_contact_pack(double dmax) {
     }
   }
   const std::int64_t* __restrict KEY = cl.key.data();
-  // two passes over the grid (count, then fill), each grain's partners in slot order
-  for (int pass = 0; pass < 2; ++pass) {
+  // the keys and radii in the grid's order too: the search runs in the grid's order, over data
+  // laid out in it (the rows it visits are those of its neighbours in the previous query)
+  const std::int64_t nc = static_cast<std::int64_t>(g.src.size());
+  g.bk.resize(static_cast<std::size_t>(nc));
+  g.br.resize(static_cast<std::size_t>(nc));
+#pragma omp parallel for schedule(static) num_threads(threads_for(nc, nt))
+  for (std::int64_t p = 0; p < nc; ++p) {
+    g.bk[p] = KEY[ORD[p]];
+    g.br[p] = CS[ORD[p]].r;
+  }
+  const std::int64_t* __restrict BK = g.bk.data();
+  const double* __restrict BR = g.br.data();
+  // one pass over the grid: each thread appends the partners it finds to its own buffer (where[i]:
+  // the thread and offset of grain i's), then the rows are gathered in the grains' order
+  std::vector<std::int32_t>& where_t = cl.where_t;
+  std::vector<std::int32_t>& where_o = cl.where_o;
+  where_t.resize(static_cast<std::size_t>(n));
+  where_o.resize(static_cast<std::size_t>(n));
 #pragma omp parallel num_threads(nt)
-    {
-      NeighbourScratch& nb = scratch(omp_thread());
+  {
+    const int t = omp_thread();
+    NeighbourScratch& nb = scratch(t);
+    nb.out.clear();
 #pragma omp for schedule(dynamic, 64)
-      for (std::int64_t i = 0; i < n; ++i) {
-        const std::int64_t si = i;  // natural slots: the owned grain i is slot i
-        const double xi = GX[si], yi = GY[si], zi = GZ[si], ri = 0.5 * g.d[si];
-        const double cr = ri + 0.5 * dmax + skin;
-        int cnt = 0;
-        g.grid.for_ranges(Vec3(xi, yi, zi), [&](std::int32_t b, std::int32_t en) {
-          nb.ensure(cnt + (en - b));
-          cnt = filter_range_const(BX, BY, BZ, b, en, xi, yi, zi, cr * cr, nb.idx.data(), cnt);
-        });
-        std::int32_t* out = pass == 1 ? cl.slot.data() + cl.start[i] : nullptr;
-        std::int32_t k = 0;
-        const std::int64_t kown = KEY[si];
-        for (int c = 0; c < cnt; ++c) {
-          const std::int32_t s = ORD[nb.idx[c]];
-          if (KEY[s] <= kown) continue;  // the other grain lists it (or it is this grain's slot)
-          const double dx = xi - GX[s], dy = yi - GY[s], dz = zi - GZ[s];
-          const double reach = ri + 0.5 * g.d[s] + skin;
-          if (dx * dx + dy * dy + dz * dz >= reach * reach) continue;
-          if (out) out[k] = s;
-          ++k;
-        }
-        if (pass == 0) cl.start[i + 1] = k;
+    for (std::int64_t p = 0; p < nc; ++p) {
+      const std::int64_t i = ORD[p];  // natural slots: the owned grain i is slot i
+      if (i >= n) continue;           // an image: listed by the grains near it
+      const double xi = BX[p], yi = BY[p], zi = BZ[p], ri = BR[p];
+      const double cr = ri + 0.5 * dmax + skin;
+      int cnt = 0;
+      g.grid.for_ranges(Vec3(xi, yi, zi), [&](std::int32_t b, std::int32_t en) {
+        nb.ensure(cnt + (en - b));
+        cnt = filter_range_const(BX, BY, BZ, b, en, xi, yi, zi, cr * cr, nb.idx.data(), cnt);
+      });
+      where_t[i] = t;
+      where_o[i] = static_cast<std::int32_t>(nb.out.size());
+      const std::int64_t kown = BK[p];
+      for (int c = 0; c < cnt; ++c) {
+        const std::int32_t q = nb.idx[c];
+        if (BK[q] <= kown) continue;  // the other grain lists it (or it is this grain's slot)
+        const double dx = xi - BX[q], dy = yi - BY[q], dz = zi - BZ[q];
+        const double reach = ri + BR[q] + skin;
+        if (dx * dx + dy * dy + dz * dz >= reach * reach) continue;
+        nb.out.push_back(ORD[q]);
       }
-    }
-    if (pass == 0) {
-      for (std::int64_t i = 0; i < n; ++i) cl.start[i + 1] += cl.start[i];
-      cl.slot.resize(static_cast<std::size_t>(cl.start[n]));
+      cl.start[i + 1] = static_cast<std::int32_t>(nb.out.size()) - where_o[i];
     }
   }
+  for (std::int64_t i = 0; i < n; ++i) cl.start[i + 1] += cl.start[i];
+  cl.slot.resize(static_cast<std::size_t>(cl.start[n]));
   // Each grain's partners in a canonical order (partner id, then image): the contact forces are
-  // summed, and new springs appended, in an order that does not depend on when the list was built,
-  // so that a run restarted from a file stays bitwise equal to the uninterrupted one.
+  // summed in an order that does not depend on when the list was built, so that a run restarted
+  // from a file stays bitwise equal to the uninterrupted one. A carried spring goes to the first
+  // entry naming the same partner grain (by id: a pair whose image changed, a grain having crossed
+  // a periodic face, keeps its spring).
+  if (carry) {
+    cl.spr.assign(cl.slot.size(), Vec3::Zero());
+    cl.son.assign(cl.slot.size(), 0);
+    hist_mirrored_ = false;
+  }
 #pragma omp parallel for schedule(static) num_threads(threads_for(n, nt))
-  for (std::int64_t i = 0; i < n; ++i)
+  for (std::int64_t i = 0; i < n; ++i) {
+    const std::int32_t* from = scratch_[where_t[i]].out.data() + where_o[i];
+    std::copy(from, from + (cl.start[i + 1] - cl.start[i]), cl.slot.begin() + cl.start[i]);
     std::sort(cl.slot.begin() + cl.start[i], cl.slot.begin() + cl.start[i + 1],
               [KEY](std::int32_t a, std::int32_t b) { return KEY[a] < KEY[b]; });
+    if (!carry || ostart[i] == ostart[i + 1]) continue;
+    for (std::int32_t c = cl.start[i]; c < cl.start[i + 1]; ++c) {
+      const Index pid = KEY[cl.slot[c]] / 27;
+      for (std::int32_t o = ostart[i]; o < ostart[i + 1]; ++o)
+        if (oson[o] && opid[o] == pid) {
+          cl.spr[c] = ospr[o];
+          cl.son[c] = 1;
+          break;
+        }
+    }
+  }
   build_incoming();
   cl.valid = true;
 }
@@ -236,11 +319,10 @@ void Solver::remap_contact_list(const std::vector<std::int32_t>& order) {
   auto new_slot = [&](std::int32_t s) { return s < ni ? inv[s] : s; };
   for (std::size_t c = n; c < g.cand.size(); ++c) g.cand[c].src = inv[g.cand[c].src];
   for (std::size_t s = 0; s < g.src.size(); ++s) g.src[s] = s < n ? static_cast<std::int32_t>(s) : inv[g.src[s]];
-  auto permute_owned = [&](std::vector<double>& v) {
-    std::vector<double> tmp(v.begin(), v.begin() + ni);
-    for (std::size_t i = 0; i < n; ++i) v[i] = tmp[order[i]];
-  };
-  permute_owned(g.d); permute_owned(g.m); permute_owned(g.V);
+  {
+    std::vector<GrainPacked::Slot> tmp(g.cs.begin(), g.cs.begin() + ni);
+    for (std::size_t i = 0; i < n; ++i) g.cs[i] = tmp[order[i]];
+  }
   {
     std::vector<std::int64_t> tmp(cl.key.begin(), cl.key.begin() + ni);
     for (std::size_t i = 0; i < n; ++i) cl.key[i] = tmp[order[i]];
@@ -368,14 +450,19 @@ void Solver::springs_flat(std::vector<std::int32_t>& st, std::vector<ContactHist
   }
   const ContactList& cl = cl_;
   const std::size_t np = mdl_.planes.size();
-  for (std::size_t i = 0; i < n; ++i) {
+  const std::int64_t ni = static_cast<std::int64_t>(n);
+  const int nt = resolve_threads(mdl_.threads);
+#pragma omp parallel for schedule(static) num_threads(threads_for(ni, nt))
+  for (std::int64_t i = 0; i < ni; ++i) {
     std::int32_t k = 0;
     for (std::int32_t c = cl.start[i]; c < cl.start[i + 1]; ++c) k += cl.son[c];
     for (std::size_t q = 0; q < np; ++q) k += cl.pon[i * np + q];
-    st[i + 1] = st[i] + k;
+    st[i + 1] = k;
   }
+  for (std::size_t i = 0; i < n; ++i) st[i + 1] += st[i];
   flat.resize(static_cast<std::size_t>(st[n]));
-  for (std::size_t i = 0; i < n; ++i) {
+#pragma omp parallel for schedule(static) num_threads(threads_for(ni, nt))
+  for (std::int64_t i = 0; i < ni; ++i) {
     ContactHistory* out = flat.data() + st[i];
     for (std::int32_t c = cl.start[i]; c < cl.start[i + 1]; ++c)
       if (cl.son[c]) *out++ = ContactHistory{cl.key[cl.slot[c]] / 27, cl.spr[c]};
@@ -510,7 +597,7 @@ void Solver::contacts_loop() {
     PSPR = cl.pspr.data();
     PON = cl.pon.data();
   }
-  const double *__restrict GX = g.x.data(), *__restrict GY = g.y.data(), *__restrict GZ = g.z.data();
+  const GrainPacked::Slot* __restrict CS = g.cs.data();
   // Pass 1: each grain evaluates the pairs of its half of the list (the force on it, and on the
   // partner the opposite force, stored per entry) and its wall planes, and keeps the springs of
   // those contacts. Pass 2: each grain adds the other side of the pairs that name it, in the
@@ -520,20 +607,17 @@ void Solver::contacts_loop() {
   {
 #pragma omp for schedule(dynamic, 64)
   for (std::int64_t i = 0; i < n; ++i) {
-    const std::int64_t si = i;  // natural slots
-    const Vec3 xi(g.x[si], g.y[si], g.z[si]);
-    const Vec3 vi(g.vx[si], g.vy[si], g.vz[si]);
-    const double ri = 0.5 * g.d[si], mi = g.m[si];
+    const GrainPacked::Slot& own = CS[i];  // natural slots: grain i is slot i
+    const Vec3 xi(own.x, own.y, own.z);
+    const Vec3 vi(own.vx, own.vy, own.vz);
+    const double ri = own.r, mi = own.m;
     Vec3 f = Vec3::Zero(), tq = Vec3::Zero();
     // rotation: the slip velocity at the contact uses the step's mid-point velocities (those that
     // moved the grains), the same on both sides of a pair.
-    // The springs are updated in place: each contact found now takes its spring from the grain's
-    // list (nb.flag marks it) or appends a new one; springs whose contact ended are dropped after
-    // the search. No allocation once the lists are warm.
     Vec3 wi = Vec3::Zero(), vmi = Vec3::Zero();
-    if constexpr (Rot) wi = gr_.w[i];
-    if constexpr (Fric) vmi = gr_.v[i];
-    const double Ii = 0.1 * mi * g.d[si] * g.d[si];
+    if constexpr (Rot) wi = Vec3(own.wx, own.wy, own.wz);
+    if constexpr (Fric) vmi = Vec3(own.ux, own.uy, own.uz);
+    const double Ii = own.I;
     // li, lj: lever arms from the centres to the contact point (the middle of a pair's overlap, the
     // plane's surface), so that the contact torques and the force couple conserve angular momentum.
     // Returns the force on this grain; tqi, tqj: the torques on this grain and on the partner.
@@ -578,9 +662,9 @@ void Solver::contacts_loop() {
     // the partners of this grain's half of the list, then the exact test r < ri + rj
     const std::int32_t* __restrict lst = cl.slot.data();
     for (std::int32_t c = cl.start[i], ce = cl.start[i + 1]; c < ce; ++c) {
-      const std::int32_t s = lst[c];
-      const Vec3 rij(xi[0] - GX[s], xi[1] - GY[s], xi[2] - GZ[s]);
-      const double rs = 0.5 * g.d[s];
+      const GrainPacked::Slot& p = CS[lst[c]];
+      const Vec3 rij(xi[0] - p.x, xi[1] - p.y, xi[2] - p.z);
+      const double rs = p.r;
       const double sum_r = ri + rs;
       const double r2 = rij.squaredNorm();
       if (r2 >= sum_r * sum_r || r2 == 0.0) {
@@ -592,14 +676,13 @@ void Solver::contacts_loop() {
       const double r = std::sqrt(r2);
       const Vec3 nij = rij * (1.0 / r);  // from j to i
       const double delta = sum_r - r;
-      const double ddot = -(vi - Vec3(g.vx[s], g.vy[s], g.vz[s])).dot(nij);  // closing speed
-      const std::int32_t j = g.src[s];
+      const double ddot = -(vi - Vec3(p.vx, p.vy, p.vz)).dot(nij);  // closing speed
       Vec3 vmj = Vec3::Zero(), wj = Vec3::Zero();
-      if constexpr (Fric) vmj = gr_.v[j];
-      if constexpr (Rot) wj = gr_.w[j];
+      if constexpr (Fric) vmj = Vec3(p.ux, p.uy, p.uz);
+      if constexpr (Rot) wj = Vec3(p.wx, p.wy, p.wz);
       Vec3 ti, tj;
-      const Vec3 fc = contact(nij, delta, ddot, ri * rs / sum_r, mi * g.m[s] / (mi + g.m[s]), vmj, wj, ri - 0.5 * delta,
-                              rs - 0.5 * delta, 0.1 * g.m[s] * g.d[s] * g.d[s], SPR + c, SON + c, ti, tj);
+      const Vec3 fc = contact(nij, delta, ddot, ri * rs / sum_r, mi * p.m / (mi + p.m), vmj, wj, ri - 0.5 * delta,
+                              rs - 0.5 * delta, p.I, SPR + c, SON + c, ti, tj);
       PF[c] = fc;
       f += fc;
       if constexpr (Rot) {

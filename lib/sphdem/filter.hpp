@@ -109,7 +109,7 @@ inline int filter_range_const(const double* __restrict x, const double* __restri
 // One cache line at least per thread: the vectors' headers are written in the loops (false sharing).
 struct alignas(64) NeighbourScratch {
   std::vector<std::int32_t> idx;
-  std::vector<std::uint8_t> flag;  // per-grain marks (contact springs found this step)
+  std::vector<std::int32_t> out;  // a list build's entries found by this thread
   void ensure(std::size_t n) {
     if (idx.size() < n + 8) idx.resize(2 * n + 64);
   }

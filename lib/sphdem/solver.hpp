@@ -247,7 +247,18 @@ class Solver {
     // images), and bx/by/bz hold the positions in the grid's order for the search; otherwise the
     // slots are in the grid's order
     bool natural = false;
-    std::vector<double> bx, by, bz;
+    std::vector<double> bx, by, bz, br;
+    std::vector<std::int64_t> bk;  // (keys, radii: the contact list's build)
+    // natural packing (the contacts): everything the contact loop reads of a slot, in two cache
+    // lines (the loop is bound by memory, and a partner read from nine arrays cost nine lines)
+    struct alignas(64) Slot {
+      double x, y, z, r;     // position (image shifted), radius
+      double vx, vy, vz, m;  // velocity predicted to the end of the step (normal dashpot), mass
+      double wx, wy, wz, I;  // angular velocity, moment of inertia 0.1 m d^2 (rotation)
+      double ux, uy, uz;     // mid-step velocity (the tangential slip; friction)
+      double pad;
+    };
+    std::vector<Slot> cs;
   };
   GrainPacked gpc_;  // for contacts (cell ~ d + skin)
   GrainPacked gpk_;  // for coupling (cell ~ 2 h_c)
@@ -269,6 +280,12 @@ class Solver {
     std::vector<Vec3> spr, pspr;         // springs per entry, per grain and plane (friction)
     std::vector<std::uint8_t> son, pon;  // whether that contact holds a spring
     std::vector<Vec3> x_ref;
+    // a build's scratch: the old list's rows, partner ids and springs (carried over), where each
+    // grain's row was found (thread, offset)
+    std::vector<std::int32_t> old_start, where_t, where_o;
+    std::vector<Index> old_pid;
+    std::vector<Vec3> old_spr;
+    std::vector<std::uint8_t> old_son;
     double dmax = 0;  // the largest diameter at the build (the skin is a fixed fraction of it)
     std::uint64_t gen = 0;
     bool valid = false;

@@ -94,17 +94,25 @@ inline std::map<std::string, double> profile_seconds(sphdem_solver* s) {
 // "name:percent,name:percent,...".
 inline std::string stage_shares(const std::map<std::string, double>& before,
                                 const std::map<std::string, double>& after, double wall) {
-  std::vector<std::pair<double, std::string>> v;
+  // a name with a '/' is a part of the stage before it ("grains.pack/rebuild"): listed after the
+  // stages, not added to their sum
+  std::vector<std::pair<double, std::string>> v, parts;
   double sum = 0;
   for (const auto& e : after) {
     auto it = before.find(e.first);
     const double d = e.second - (it == before.end() ? 0.0 : it->second);
     if (d <= 0) continue;
+    if (e.first.find('/') != std::string::npos) {
+      parts.push_back({d, e.first});
+      continue;
+    }
     sum += d;
     v.push_back({d, e.first});
   }
   if (wall > sum) v.push_back({wall - sum, "unprofiled"});
   std::sort(v.begin(), v.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::sort(parts.begin(), parts.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  v.insert(v.end(), parts.begin(), parts.end());
   std::ostringstream o;
   o.setf(std::ios::fixed);
   o.precision(1);
