@@ -167,6 +167,7 @@ std::size_t Solver::remove(Phase ph, std::size_t n, const Index* ids) {
     return kill;
   };
   std::size_t removed = 0;
+  complete_backup();  // (lost particles are removed during a step)
   if (ph == Phase::Fluid) {
     auto k = mark(fl_.id);
     removed = std::count(k.begin(), k.end(), 1);
@@ -781,6 +782,7 @@ void morton_order(const std::vector<Vec3>& x, double cell, std::vector<std::int3
 
 void Solver::sort_particles() {
   ScopedTimer tm(prof_["sort"]);
+  complete_backup();
   // Cell key from the current state only (so a restart sorts identically).
   if (!fl_.x.empty()) {
     double hmax = 0;
@@ -834,23 +836,53 @@ void par_copy(std::vector<T>& dst, const std::vector<T>& src, int nt) {
 }
 }  // namespace
 
+void Solver::backup_constant_fields(int nt) {
+  par_copy(backup_.fl.id, fl_.id, nt); par_copy(backup_.fl.m, fl_.m, nt);
+  GrainSet& g = backup_.gr;
+  par_copy(g.id, gr_.id, nt); par_copy(g.d, gr_.d, nt); par_copy(g.m, gr_.m, nt); par_copy(g.rho_p, gr_.rho_p, nt);
+  par_copy(g.f_ext, gr_.f_ext, nt);
+}
+
+void Solver::backup_coupling_fields(int nt) {
+  GrainSet& g = backup_.gr;
+  par_copy(g.f_fluid, gr_.f_fluid, nt); par_copy(g.f_drag, gr_.f_drag, nt);
+  par_copy(g.f_press, gr_.f_press, nt); par_copy(g.eps, gr_.eps, nt); par_copy(g.shepard, gr_.shepard, nt);
+  par_copy(g.uf, gr_.uf, nt); par_copy(g.S, gr_.S, nt); par_copy(g.t_drag, gr_.t_drag, nt);
+  par_copy(g.f_am, gr_.f_am, nt); par_copy(g.f_lift, gr_.f_lift, nt); par_copy(g.af, gr_.af, nt);
+}
+
+// A partial backup becomes a full one (before a re-sort or a removal changes what it left out).
+void Solver::complete_backup() {
+  if (!(mdl_.backup && backup_.valid && backup_.partial)) return;
+  const int nt = resolve_threads(mdl_.threads);
+  if (!backup_.coupling) backup_coupling_fields(nt);
+  backup_constant_fields(nt);
+  backup_.partial = false;
+  backup_.coupling = true;
+}
+
 void Solver::save_backup() {
   const int nt = resolve_threads(mdl_.threads);
   backup_.t = t_;
   backup_.nstep = nstep_;
+  backup_.lost[0] = lost_[0];
+  backup_.lost[1] = lost_[1];
+  // A step changes the particles' ids, masses, sizes, densities and host forces only where it
+  // re-sorts them or removes lost ones, and the grains' fluid fields only with coupling: a step
+  // that is not due to re-sort copies only the rest ('partial'); should it re-sort or remove
+  // anyway, complete_backup() first copies what was left out (still the step's starting values).
+  backup_.partial = (nstep_ + 1) % mdl_.sort_interval != 0;
+  backup_.coupling = !backup_.partial || eff_.coupling;
   FluidSet& b = backup_.fl;
-  par_copy(b.id, fl_.id, nt); par_copy(b.x, fl_.x, nt); par_copy(b.v, fl_.v, nt); par_copy(b.a, fl_.a, nt);
-  par_copy(b.m, fl_.m, nt); par_copy(b.rho, fl_.rho, nt); par_copy(b.drho, fl_.drho, nt);
+  par_copy(b.x, fl_.x, nt); par_copy(b.v, fl_.v, nt); par_copy(b.a, fl_.a, nt);
+  par_copy(b.rho, fl_.rho, nt); par_copy(b.drho, fl_.drho, nt);
   par_copy(b.h, fl_.h, nt); par_copy(b.P, fl_.P, nt); par_copy(b.eps, fl_.eps, nt);
   GrainSet& g = backup_.gr;
-  par_copy(g.id, gr_.id, nt); par_copy(g.x, gr_.x, nt); par_copy(g.v, gr_.v, nt); par_copy(g.a, gr_.a, nt);
-  par_copy(g.d, gr_.d, nt); par_copy(g.m, gr_.m, nt); par_copy(g.rho_p, gr_.rho_p, nt);
-  par_copy(g.f_contact, gr_.f_contact, nt); par_copy(g.f_fluid, gr_.f_fluid, nt); par_copy(g.f_drag, gr_.f_drag, nt);
-  par_copy(g.f_press, gr_.f_press, nt); par_copy(g.eps, gr_.eps, nt); par_copy(g.shepard, gr_.shepard, nt);
-  par_copy(g.uf, gr_.uf, nt); par_copy(g.S, gr_.S, nt); par_copy(g.t_drag, gr_.t_drag, nt);
-  par_copy(g.f_ext, gr_.f_ext, nt); par_copy(g.f_am, gr_.f_am, nt); par_copy(g.f_lift, gr_.f_lift, nt);
-  par_copy(g.af, gr_.af, nt); par_copy(g.w, gr_.w, nt); par_copy(g.alpha, gr_.alpha, nt);
-  par_copy(g.torque, gr_.torque, nt);
+  par_copy(g.x, gr_.x, nt); par_copy(g.v, gr_.v, nt); par_copy(g.a, gr_.a, nt);
+  par_copy(g.f_contact, gr_.f_contact, nt);
+  par_copy(g.w, gr_.w, nt); par_copy(g.alpha, gr_.alpha, nt); par_copy(g.torque, gr_.torque, nt);
+  if (backup_.coupling) backup_coupling_fields(nt);
+  if (!backup_.partial) backup_constant_fields(nt);
   // the springs, flat: copying one vector per grain was a tenth of a settled bed's step
   g.hist.clear();
   backup_.hot = false;
@@ -874,9 +906,15 @@ void Solver::save_backup() {
 void Solver::restore_backup() {
   t_ = backup_.t;
   nstep_ = backup_.nstep;
-  fl_.id.swap(backup_.fl.id); fl_.x.swap(backup_.fl.x); fl_.v.swap(backup_.fl.v); fl_.a.swap(backup_.fl.a);
-  fl_.m.swap(backup_.fl.m); fl_.rho.swap(backup_.fl.rho); fl_.drho.swap(backup_.fl.drho);
+  lost_[0] = backup_.lost[0];  // (the failed step may have removed lost particles)
+  lost_[1] = backup_.lost[1];
+  fl_.x.swap(backup_.fl.x); fl_.v.swap(backup_.fl.v); fl_.a.swap(backup_.fl.a);
+  fl_.rho.swap(backup_.fl.rho); fl_.drho.swap(backup_.fl.drho);
   fl_.h.swap(backup_.fl.h); fl_.P.swap(backup_.fl.P); fl_.eps.swap(backup_.fl.eps);
+  if (!backup_.partial) {
+    fl_.id.swap(backup_.fl.id);
+    fl_.m.swap(backup_.fl.m);
+  }
   if (backup_.hot) {
     // the list still has the structure of the backup's springs: put them back and write them
     // out per grain (gr_ is still the failed step's, in the same order)
@@ -885,7 +923,19 @@ void Solver::restore_backup() {
     springs_flat(backup_.hist_start, backup_.hist_flat);
     backup_.hot = false;
   }
-  gr_ = backup_.gr;
+  {
+    GrainSet& g = backup_.gr;
+    gr_.x.swap(g.x); gr_.v.swap(g.v); gr_.a.swap(g.a); gr_.f_contact.swap(g.f_contact);
+    gr_.w.swap(g.w); gr_.alpha.swap(g.alpha); gr_.torque.swap(g.torque);
+    if (backup_.coupling) {
+      gr_.f_fluid.swap(g.f_fluid); gr_.f_drag.swap(g.f_drag); gr_.f_press.swap(g.f_press); gr_.eps.swap(g.eps);
+      gr_.shepard.swap(g.shepard); gr_.uf.swap(g.uf); gr_.S.swap(g.S); gr_.t_drag.swap(g.t_drag);
+      gr_.f_am.swap(g.f_am); gr_.f_lift.swap(g.f_lift); gr_.af.swap(g.af);
+    }
+    if (!backup_.partial) {
+      gr_.id.swap(g.id); gr_.d.swap(g.d); gr_.m.swap(g.m); gr_.rho_p.swap(g.rho_p); gr_.f_ext.swap(g.f_ext);
+    }
+  }
   springs_hot_ = false;  // the backup's springs are the only ones (the list is rebuilt)
   hist_mirrored_ = false;
   if (!backup_.hist_start.empty()) {

@@ -302,10 +302,14 @@ class Solver {
   void springs_to_hist();
   void springs_to_cold();
   void springs_flat(std::vector<std::int32_t>& st, std::vector<ContactHistory>& flat) const;
-  void backup_springs_to_flat();  // before the list's entries change meaning mid-step
+  void backup_springs_to_flat();
+  void backup_constant_fields(int nt);
+  void backup_coupling_fields(int nt);
+  void complete_backup();  // before the list's entries change meaning mid-step
   struct Backup {
     double t = 0;
     long long nstep = 0;
+    std::int64_t lost[2] = {0, 0};
     FluidSet fl;
     GrainSet gr;  // every field but hist, which is kept flat (one copy, no per-grain vectors):
     std::vector<std::int32_t> hist_start;  // per grain, CSR over hist_flat
@@ -315,6 +319,8 @@ class Solver {
     // it into the flat form above (hot = false)
     bool hot = false;
     std::uint64_t epoch = 0;
+    bool partial = false;   // the ids, masses, sizes, densities and host forces were not copied
+    bool coupling = false;  // the grains' coupling fields were copied
     std::vector<Vec3> spr, pspr;
     std::vector<std::uint8_t> son, pon;
     bool valid = false;

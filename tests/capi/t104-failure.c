@@ -88,10 +88,75 @@ static void test_stable_run_survives(void **state) {
   sphdem_destroy(&s);
 }
 
+/* The guard restores the state before a step in which a lost grain was removed and which then
+ * failed: a grain leaves through the top (lostParticles remove) in the step in which a host force
+ * of 1e9 N on a fluid particle makes the next time step collapse. The backup of an ordinary step
+ * leaves out what such a step does not change (ids, sizes, masses); the removal must first
+ * complete it, or the restored grains would have 3 positions and 2 ids; and the count of lost
+ * grains goes back with them. */
+static void test_restore_after_removal(void **state) {
+  (void)state;
+  sphdem_solver *s = NULL;
+  assert_int_equal(sphdem_create(&s), SPHDEM_OK);
+  const double lo[3] = {0, 0, 0}, hi[3] = {1, 1, 1}, g[3] = {0, 0, 0};
+  sphdem_param_set_vector(s, "constant/domain/min", lo);
+  sphdem_param_set_vector(s, "constant/domain/max", hi);
+  sphdem_param_set_word(s, "constant/domain/periodic", "(x y)");
+  assert_int_equal(sphdem_param_set_word(s, "constant/domain/lostParticles", "remove"), SPHDEM_OK);
+  assert_int_equal(sphdem_param_set_word(s, "constant/physicsProperties/effects", "(fluid grains)"), SPHDEM_OK);
+  sphdem_param_set_real(s, "constant/transportProperties/soundSpeed", 10.0);
+  sphdem_param_set_vector(s, "constant/g/value", g);
+  assert_int_equal(sphdem_param_set_real(s, "system/sphSchemes/guard/dtCollapse", 0.5), SPHDEM_OK);
+  enum { N = 8, NP = N * N * N / 2 };
+  static double x[3 * NP], m[NP];
+  for (int q = 0; q < NP; ++q) {
+    int i = q % N, j = (q / N) % N, k = q / (N * N);
+    x[3 * q] = (i + 0.5) / N;
+    x[3 * q + 1] = (j + 0.5) / N;
+    x[3 * q + 2] = (k + 0.5) / N;
+    m[q] = 1000.0 / (N * N * N);
+  }
+  assert_int_equal(sphdem_fluid_add(s, NP, x, NULL, m, NULL, NULL), SPHDEM_OK);
+  const double gx[9] = {0.2, 0.2, 0.8, 0.5, 0.5, 0.8, 0.7, 0.7, 0.99}, gd[3] = {0.01, 0.01, 0.01}, gr[3] = {2500, 2500, 2500};
+  assert_int_equal(sphdem_grains_add(s, 3, gx, NULL, gd, gr, NULL), SPHDEM_OK);
+  assert_int_equal(sphdem_initialize(s), SPHDEM_OK);
+  assert_int_equal(sphdem_step_once(s, 0.0, NULL), SPHDEM_OK);
+  /* the third grain will leave through the top in the next step; a fluid particle is pushed hard */
+  double gv[9] = {0, 0, 0, 0, 0, 0, 0, 0, 1000.0};
+  assert_int_equal(sphdem_field_set(s, SPHDEM_PHASE_GRAIN, "velocity", gv, 9), SPHDEM_OK);
+  static double fext[3 * NP];
+  fext[3 * (NP / 2)] = 1e9;
+  assert_int_equal(sphdem_field_set(s, SPHDEM_PHASE_FLUID, "externalForce", fext, 3 * NP), SPHDEM_OK);
+  double before[9], t_good = 0, t = -1;
+  int64_t ids_before[3], ng = 0, need = 0;
+  assert_int_equal(sphdem_field_copy(s, SPHDEM_PHASE_GRAIN, "position", before, 9, &need), SPHDEM_OK);
+  assert_int_equal(sphdem_ids_copy(s, SPHDEM_PHASE_GRAIN, ids_before, 3, &need), SPHDEM_OK);
+  sphdem_time(s, &t_good);
+  assert_int_equal(sphdem_step_once(s, 0.0, NULL), SPHDEM_ERR_NUMERIC);
+  assert_non_null(strstr(sphdem_last_error(s), "collapsed"));
+  /* restored: the time, the three grains with their ids and positions */
+  assert_int_equal(sphdem_time(s, &t), SPHDEM_OK);
+  assert_true(t == t_good);
+  assert_int_equal(sphdem_particles_count(s, SPHDEM_PHASE_GRAIN, &ng), SPHDEM_OK);
+  assert_int_equal(ng, 3);
+  double after[9];
+  int64_t ids_after[3];
+  assert_int_equal(sphdem_field_copy(s, SPHDEM_PHASE_GRAIN, "position", after, 9, &need), SPHDEM_OK);
+  assert_int_equal(sphdem_ids_copy(s, SPHDEM_PHASE_GRAIN, ids_after, 3, &need), SPHDEM_OK);
+  for (int q = 0; q < 9; ++q) assert_true(after[q] == before[q]);
+  for (int q = 0; q < 3; ++q) assert_true(ids_after[q] == ids_before[q]);
+  double lost = -1;
+  assert_int_equal(sphdem_info_get(s, "lost/grains", &lost, 1, &need), SPHDEM_OK);
+  assert_true(lost == 0); /* the count of lost grains is part of the state before the step */
+  printf("removal then collapse: %lld grains restored (lost/grains %g), t = %g\n", (long long)ng, lost, t);
+  sphdem_destroy(&s);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_blow_up_is_diagnosed),
       cmocka_unit_test(test_stable_run_survives),
+      cmocka_unit_test(test_restore_after_removal),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
