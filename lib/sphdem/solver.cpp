@@ -758,7 +758,9 @@ inline std::uint64_t spread3(std::uint64_t v) {
 // neighbours in all three directions stay close in memory, where a row-by-row order puts the
 // cells above and below a whole layer away (for the grains' contact loop, a layer of a wide bed is
 // larger than the core's cache).
-void morton_order(const std::vector<Vec3>& x, double cell, std::vector<std::int32_t>& order) {
+// Returns false, and leaves order empty, where fewer than a fraction 'tolerance' of the points are
+// out of that order already.
+bool morton_order(const std::vector<Vec3>& x, double cell, std::vector<std::int32_t>& order, double tolerance) {
   const std::size_t n = x.size();
   Vec3 lo = x[0];
   for (const Vec3& p : x) lo = lo.cwiseMin(p);
@@ -774,9 +776,16 @@ void morton_order(const std::vector<Vec3>& x, double cell, std::vector<std::int3
     }
     key[i] = {k, static_cast<std::int32_t>(i)};
   }
+  std::size_t descents = 0;
+  for (std::size_t i = 1; i < n; ++i) descents += key[i].first < key[i - 1].first;
+  if (static_cast<double>(descents) < tolerance * static_cast<double>(n)) {
+    order.clear();
+    return false;
+  }
   std::sort(key.begin(), key.end());
   order.resize(n);
   for (std::size_t i = 0; i < n; ++i) order[i] = key[i].second;
+  return true;
 }
 }  // namespace
 
@@ -806,7 +815,10 @@ void Solver::sort_particles() {
     double dmax = 0;
     for (double d : gr_.d) dmax = std::max(dmax, d);
     std::vector<std::int32_t> order;
-    morton_order(gr_.x, dmax, order);
+    // a bed at rest keeps its order: while fewer than 2 % of the grains are out of the curve's
+    // order (a key below the one before it), the permutation of two dozen arrays and of the contact
+    // list is not worth its cost (the decision depends on the state only: a restart makes the same)
+    if (!morton_order(gr_.x, dmax, order, 0.02)) return;
     permute(gr_.id, order); permute(gr_.x, order); permute(gr_.v, order); permute(gr_.a, order);
     permute(gr_.d, order); permute(gr_.m, order); permute(gr_.rho_p, order);
     permute(gr_.f_contact, order); permute(gr_.f_fluid, order); permute(gr_.f_drag, order);
