@@ -598,6 +598,8 @@ void Solver::contacts_loop() {
     PON = cl.pon.data();
   }
   const GrainPacked::Slot* __restrict CS = g.cs.data();
+  constexpr std::int32_t kAhead = 8;  // entries between a prefetch and the use
+  const std::int32_t nei = static_cast<std::int32_t>(ne);
   // Pass 1: each grain evaluates the pairs of its half of the list (the force on it, and on the
   // partner the opposite force, stored per entry) and its wall planes, and keeps the springs of
   // those contacts. Pass 2: each grain adds the other side of the pairs that name it, in the
@@ -662,6 +664,13 @@ void Solver::contacts_loop() {
     // the partners of this grain's half of the list, then the exact test r < ri + rj
     const std::int32_t* __restrict lst = cl.slot.data();
     for (std::int32_t c = cl.start[i], ce = cl.start[i + 1]; c < ce; ++c) {
+      // the partners' slots are scattered (the loop waits on memory): ask for those of the entries
+      // a few ahead, which run on into the next grains' rows
+      if (c + kAhead < nei) {
+        const GrainPacked::Slot* ahead = CS + lst[c + kAhead];
+        __builtin_prefetch(ahead);
+        if constexpr (Rot) __builtin_prefetch(reinterpret_cast<const char*>(ahead) + 64);
+      }
       const GrainPacked::Slot& p = CS[lst[c]];
       const Vec3 rij(xi[0] - p.x, xi[1] - p.y, xi[2] - p.z);
       const double rs = p.r;
@@ -712,6 +721,10 @@ void Solver::contacts_loop() {
     const std::int32_t b = cl.in_start[i], e = cl.in_start[i + 1];
     if (b == e) continue;
     Vec3 f = gr_.f_contact[i];
+    if (e + kAhead < nei) {
+      __builtin_prefetch(PF + cl.in_entry[e + kAhead]);
+      if constexpr (Rot) __builtin_prefetch(PTJ + cl.in_entry[e + kAhead]);
+    }
     for (std::int32_t q = b; q < e; ++q) f -= PF[cl.in_entry[q]];
     gr_.f_contact[i] = f;
     if constexpr (Rot) {
