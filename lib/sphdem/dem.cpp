@@ -12,6 +12,15 @@
 
 namespace sphdem {
 
+namespace {
+// Frees a scratch array (kept, the scratch of every rare operation would add to the memory that a
+// run holds all the time; the peak is that of the largest single operation).
+template <class T>
+void release(std::vector<T>& v) {
+  std::vector<T>().swap(v);
+}
+}  // namespace
+
 void Solver::pack_grains(GrainPacked& g, double range, bool natural) {
   const int nt = resolve_threads(mdl_.threads);
   const std::size_t n = gr_.size();
@@ -264,6 +273,8 @@ void Solver::update_contact_pack(double dmax) {
     }
   }
   build_incoming();
+  release(cl.old_start); release(cl.old_pid); release(cl.old_spr); release(cl.old_son);
+  release(cl.where_t); release(g.bk); release(g.br);
   cl.valid = true;
 }
 
@@ -279,8 +290,10 @@ void Solver::build_incoming() {
   cl.in_start.assign(static_cast<std::size_t>(n) + 1, 0);
   for (std::size_t c = 0; c < ne; ++c) ++cl.in_start[g.src[cl.slot[c]] + 1];
   for (std::int64_t i = 0; i < n; ++i) cl.in_start[i + 1] += cl.in_start[i];
-  std::vector<std::int32_t> pos(cl.in_start.begin(), cl.in_start.end() - 1);
-  std::vector<std::pair<std::int64_t, std::int32_t>> ent(ne);
+  std::vector<std::int32_t>& pos = cl.where_o;  // (scratch kept by the list)
+  pos.assign(cl.in_start.begin(), cl.in_start.end() - 1);
+  std::vector<std::pair<std::int64_t, std::int32_t>>& ent = cl.in_sort;
+  ent.resize(ne);
   for (std::int64_t i = 0; i < n; ++i) {
     const std::int64_t kown = static_cast<std::int64_t>(gr_.id[i]) * 27;
     for (std::int32_t c = cl.start[i]; c < cl.start[i + 1]; ++c) {
@@ -294,6 +307,8 @@ void Solver::build_incoming() {
     std::sort(ent.begin() + cl.in_start[i], ent.begin() + cl.in_start[i + 1]);
     for (std::int32_t q = cl.in_start[i]; q < cl.in_start[i + 1]; ++q) cl.in_entry[q] = ent[q].second;
   }
+  release(ent);
+  release(pos);
 }
 
 // The grains are being re-sorted (new index i = old index order[i]): the contact list, its
@@ -312,24 +327,40 @@ void Solver::remap_contact_list(const std::vector<std::int32_t>& order) {
   GrainPacked& g = gpc_;
   // natural slots: the owned grains' slots follow them (slot o becomes inv[o]), the images keep
   // theirs and name their grain's new index
-  std::vector<std::int32_t> inv(n), start(n + 1), slot(cl.slot.size());
-  std::vector<Vec3> xr(n);
+  // (the scratch arrays are the list's own, kept between calls: a re-sort allocates nothing once
+  // they have grown; the grains' arrays have swapped roles with them at the end)
+  std::vector<std::int32_t>& inv = cl.where_t;
+  std::vector<std::int32_t>& start = cl.old_start;
+  std::vector<std::int32_t>& slot = cl.r_slot;
+  std::vector<Vec3>& xr = cl.r_v3;
+  inv.resize(n);
+  start.resize(n + 1);
+  slot.resize(cl.slot.size());
+  xr.resize(n);
   for (std::size_t i = 0; i < n; ++i) inv[order[i]] = static_cast<std::int32_t>(i);
   const std::int32_t ni = static_cast<std::int32_t>(n);
   auto new_slot = [&](std::int32_t s) { return s < ni ? inv[s] : s; };
   for (std::size_t c = n; c < g.cand.size(); ++c) g.cand[c].src = inv[g.cand[c].src];
   for (std::size_t s = 0; s < g.src.size(); ++s) g.src[s] = s < n ? static_cast<std::int32_t>(s) : inv[g.src[s]];
-  {
-    std::vector<GrainPacked::Slot> tmp(g.cs.begin(), g.cs.begin() + ni);
-    for (std::size_t i = 0; i < n; ++i) g.cs[i] = tmp[order[i]];
+  // the owned slots' constant part from the permuted grains (the rest is filled every step)
+  for (std::size_t i = 0; i < n; ++i) {
+    GrainPacked::Slot& q = g.cs[i];
+    q.r = 0.5 * gr_.d[i];
+    q.m = gr_.m[i];
+    q.I = 0.1 * gr_.m[i] * gr_.d[i] * gr_.d[i];
   }
   {
-    std::vector<std::int64_t> tmp(cl.key.begin(), cl.key.begin() + ni);
+    std::vector<Index>& tmp = cl.old_pid;
+    tmp.assign(cl.key.begin(), cl.key.begin() + ni);
     for (std::size_t i = 0; i < n; ++i) cl.key[i] = tmp[order[i]];
   }
   const bool hot = springs_hot_;
-  std::vector<Vec3> spr(hot ? cl.spr.size() : 0);
-  std::vector<std::uint8_t> son(hot ? cl.son.size() : 0);
+  std::vector<Vec3>& spr = cl.old_spr;
+  std::vector<std::uint8_t>& son = cl.old_son;
+  if (hot) {
+    spr.resize(cl.spr.size());
+    son.resize(cl.son.size());
+  }
   start[0] = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const std::int32_t o = order[i];
@@ -346,8 +377,10 @@ void Solver::remap_contact_list(const std::vector<std::int32_t>& order) {
     cl.spr.swap(spr);
     cl.son.swap(son);
     const std::size_t np = mdl_.planes.size();
-    std::vector<Vec3> ps(cl.pspr.size());
-    std::vector<std::uint8_t> po(cl.pon.size());
+    std::vector<Vec3>& ps = cl.r_v3b;
+    std::vector<std::uint8_t>& po = cl.r_u8;
+    ps.resize(cl.pspr.size());
+    po.resize(cl.pon.size());
     for (std::size_t i = 0; i < n; ++i)
       for (std::size_t q = 0; q < np; ++q) {
         ps[i * np + q] = cl.pspr[order[i] * np + q];
@@ -361,6 +394,8 @@ void Solver::remap_contact_list(const std::vector<std::int32_t>& order) {
   cl.start.swap(start);
   cl.slot.swap(slot);
   build_incoming();
+  release(inv); release(start); release(slot); release(xr); release(cl.old_pid);
+  release(cl.old_spr); release(cl.old_son); release(cl.r_v3b); release(cl.r_u8);
 }
 
 // The tangential springs have two homes: the contact list's entries (and one per grain and wall

@@ -819,13 +819,21 @@ void Solver::sort_particles() {
     // order (a key below the one before it), the permutation of two dozen arrays and of the contact
     // list is not worth its cost (the decision depends on the state only: a restart makes the same)
     if (!morton_order(gr_.x, dmax, order, 0.02)) return;
-    permute(gr_.id, order); permute(gr_.x, order); permute(gr_.v, order); permute(gr_.a, order);
-    permute(gr_.d, order); permute(gr_.m, order); permute(gr_.rho_p, order);
-    permute(gr_.f_contact, order); permute(gr_.f_fluid, order); permute(gr_.f_drag, order);
-    permute(gr_.eps, order); permute(gr_.f_press, order); permute(gr_.shepard, order); permute(gr_.uf, order);
-    permute(gr_.S, order); permute(gr_.t_drag, order); permute(gr_.f_ext, order);
-    permute(gr_.f_am, order); permute(gr_.af, order); permute(gr_.f_lift, order);
-    permute(gr_.w, order); permute(gr_.alpha, order); permute(gr_.torque, order); permute(gr_.hist, order);
+    // through one scratch array per type (a new buffer per array and re-sort fragmented the heap of
+    // a long run: its peak memory grew with the number of re-sorts)
+    std::vector<Vec3>& sv = cl_.r_v3;
+    std::vector<double>& sd = gpc_.bx;
+    std::vector<Index>& si = cl_.old_pid;
+    permute_via(gr_.id, order, si); permute_via(gr_.x, order, sv); permute_via(gr_.v, order, sv); permute_via(gr_.a, order, sv);
+    permute_via(gr_.d, order, sd); permute_via(gr_.m, order, sd); permute_via(gr_.rho_p, order, sd);
+    permute_via(gr_.f_contact, order, sv); permute_via(gr_.f_fluid, order, sv); permute_via(gr_.f_drag, order, sv);
+    permute_via(gr_.eps, order, sd); permute_via(gr_.f_press, order, sv); permute_via(gr_.shepard, order, sd); permute_via(gr_.uf, order, sv);
+    permute_via(gr_.S, order, sd); permute_via(gr_.t_drag, order, sd); permute_via(gr_.f_ext, order, sv);
+    permute_via(gr_.f_am, order, sv); permute_via(gr_.af, order, sv); permute_via(gr_.f_lift, order, sv);
+    permute_via(gr_.w, order, sv); permute_via(gr_.alpha, order, sv); permute_via(gr_.torque, order, sv);
+    permute(gr_.hist, order);
+    std::vector<Vec3>().swap(sv);  // (scratch: freed, see remap_contact_list)
+    std::vector<Index>().swap(si);
     remap_contact_list(order);  // after the permutation: the list's other side is keyed by the new ids
   }
 }

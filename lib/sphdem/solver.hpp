@@ -280,12 +280,16 @@ class Solver {
     std::vector<Vec3> spr, pspr;         // springs per entry, per grain and plane (friction)
     std::vector<std::uint8_t> son, pon;  // whether that contact holds a spring
     std::vector<Vec3> x_ref;
-    // a build's scratch: the old list's rows, partner ids and springs (carried over), where each
-    // grain's row was found (thread, offset)
+    // scratch of a build (the old list's rows, partner ids and springs, carried over; where each
+    // grain's row was found: thread, offset), of a re-sort and of the other side (freed after use)
     std::vector<std::int32_t> old_start, where_t, where_o;
     std::vector<Index> old_pid;
     std::vector<Vec3> old_spr;
     std::vector<std::uint8_t> old_son;
+    std::vector<std::int32_t> r_slot;
+    std::vector<Vec3> r_v3, r_v3b;
+    std::vector<std::uint8_t> r_u8;
+    std::vector<std::pair<std::int64_t, std::int32_t>> in_sort;
     double dmax = 0;  // the largest diameter at the build (the skin is a fixed fraction of it)
     std::uint64_t gen = 0;
     bool valid = false;
