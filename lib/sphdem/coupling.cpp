@@ -414,15 +414,15 @@ void Solver::stage_body_forces() {
   }
   if (eff_.grains) {
     const std::int64_t n = static_cast<std::int64_t>(gr_.size());
-    const bool ext = !gr_.f_ext.empty();
+    const bool ext = !gr_.f_ext.empty(), fluid = eff_.coupling, contacts = eff_.contacts, rot = eff_.rotation();
+#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt))
     for (std::int64_t j = 0; j < n; ++j) {
-      Vec3 f = gr_.f_fluid[j];
-      if (eff_.contacts) f += gr_.f_contact[j];
+      Vec3 f = fluid ? gr_.f_fluid[j] : Vec3::Zero().eval();  // (no fluid force without coupling)
+      if (contacts) f += gr_.f_contact[j];
       if (ext) f += gr_.f_ext[j];
       gr_.a[j] = f / gr_.m[j] + g;
+      if (rot) gr_.alpha[j] = gr_.torque[j] / (0.1 * gr_.m[j] * gr_.d[j] * gr_.d[j]);
     }
-    if (eff_.rotation())
-      for (std::int64_t j = 0; j < n; ++j) gr_.alpha[j] = gr_.torque[j] / (0.1 * gr_.m[j] * gr_.d[j] * gr_.d[j]);
     if (mdl_.rigid && n > 0) {
       // rigid block: every grain moves with the mean acceleration (total force / total mass)
       Vec3 F = Vec3::Zero();

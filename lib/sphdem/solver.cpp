@@ -709,17 +709,21 @@ void Solver::compute_forces() {
 
 void Solver::wrap_periodic() {
   const Vec3 L = box_.length();
-  for (int ax = 0; ax < 3; ++ax) {
-    if (!box_.periodic[ax]) continue;
-    for (auto& x : fl_.x) {
-      while (x[ax] < box_.lo[ax]) x[ax] += L[ax];
-      while (x[ax] >= box_.hi[ax]) x[ax] -= L[ax];
+  const int nt = resolve_threads(mdl_.threads);
+  auto wrap = [&](std::vector<Vec3>& xs) {
+    const std::int64_t n = static_cast<std::int64_t>(xs.size());
+#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt))
+    for (std::int64_t i = 0; i < n; ++i) {
+      Vec3& x = xs[i];
+      for (int ax = 0; ax < 3; ++ax) {
+        if (!box_.periodic[ax]) continue;
+        while (x[ax] < box_.lo[ax]) x[ax] += L[ax];
+        while (x[ax] >= box_.hi[ax]) x[ax] -= L[ax];
+      }
     }
-    for (auto& x : gr_.x) {
-      while (x[ax] < box_.lo[ax]) x[ax] += L[ax];
-      while (x[ax] >= box_.hi[ax]) x[ax] -= L[ax];
-    }
-  }
+  };
+  wrap(fl_.x);
+  wrap(gr_.x);
 }
 
 namespace {
@@ -1011,7 +1015,15 @@ void Solver::check_state() {
     o << "; " << diagnose_fluid(i);
     throw NumericError(o.str());
   }
-  for (std::size_t j = 0; j < gr_.size(); ++j) {
+  // the grains: the first (lowest index) with a non-finite state, found by all threads
+  std::int64_t first_bad = static_cast<std::int64_t>(gr_.size());
+  {
+    const std::int64_t ng = first_bad;
+#pragma omp parallel for schedule(static) num_threads(threads_for(ng, resolve_threads(mdl_.threads))) reduction(min : first_bad)
+    for (std::int64_t j = 0; j < ng; ++j)
+      if (!(gr_.x[j].allFinite() && gr_.v[j].allFinite() && gr_.a[j].allFinite()) && j < first_bad) first_bad = j;
+  }
+  for (std::size_t j = static_cast<std::size_t>(first_bad); j < gr_.size(); ++j) {
     if (!gr_.x[j].allFinite() || !gr_.v[j].allFinite() || !gr_.a[j].allFinite()) {
       std::ostringstream o;
       o << "t = " << t_ << ", step " << nstep_ << ": grain id " << gr_.id[j] << " at (" << gr_.x[j].transpose()
@@ -1026,8 +1038,17 @@ void Solver::check_state() {
       if (!box_.periodic[ax] && (x[ax] < box_.lo[ax] || x[ax] > box_.hi[ax])) return true;
     return false;
   };
+  // the first particle outside, found by all threads; the (rare) rest from there on one
+  auto first_outside = [&](const std::vector<Vec3>& x) {
+    const std::int64_t n = static_cast<std::int64_t>(x.size());
+    std::int64_t first = n;
+#pragma omp parallel for schedule(static) num_threads(threads_for(n, resolve_threads(mdl_.threads))) reduction(min : first)
+    for (std::int64_t i = 0; i < n; ++i)
+      if (outside(x[i]) && i < first) first = i;
+    return static_cast<std::size_t>(first);
+  };
   std::vector<Index> lost_f, lost_g;
-  for (std::size_t i = 0; i < nf; ++i)
+  for (std::size_t i = first_outside(fl_.x); i < nf; ++i)
     if (outside(fl_.x[i])) {
       if (!mdl_.remove_lost) {
         std::ostringstream o;
@@ -1037,7 +1058,7 @@ void Solver::check_state() {
       }
       lost_f.push_back(fl_.id[i]);
     }
-  for (std::size_t j = 0; j < gr_.size(); ++j)
+  for (std::size_t j = first_outside(gr_.x); j < gr_.size(); ++j)
     if (outside(gr_.x[j])) {
       if (!mdl_.remove_lost) {
         std::ostringstream o;
