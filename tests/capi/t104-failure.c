@@ -10,15 +10,21 @@
 
 #include "sphdem.h"
 
-static sphdem_solver *colliding_blobs(double dt, double speed) {
+/* a unit box, periodic along the axes named, c_s = 10 m/s, no gravity */
+static sphdem_solver *unit_box(const char *periodic) {
   sphdem_solver *s = NULL;
   assert_int_equal(sphdem_create(&s), SPHDEM_OK);
   const double lo[3] = {0, 0, 0}, hi[3] = {1, 1, 1}, g[3] = {0, 0, 0};
   sphdem_param_set_vector(s, "constant/domain/min", lo);
   sphdem_param_set_vector(s, "constant/domain/max", hi);
-  sphdem_param_set_word(s, "constant/domain/periodic", "(x y z)");
+  assert_int_equal(sphdem_param_set_word(s, "constant/domain/periodic", periodic), SPHDEM_OK);
   sphdem_param_set_real(s, "constant/transportProperties/soundSpeed", 10.0);
   sphdem_param_set_vector(s, "constant/g/value", g);
+  return s;
+}
+
+static sphdem_solver *colliding_blobs(double dt, double speed) {
+  sphdem_solver *s = unit_box("(x y z)");
   assert_int_equal(sphdem_param_set_bool(s, "system/controlDict/adjustTimeStep", 0), SPHDEM_OK);
   assert_int_equal(sphdem_param_set_real(s, "system/controlDict/deltaT", dt), SPHDEM_OK);
   enum { N = 8, NP = N * N * N };
@@ -96,16 +102,9 @@ static void test_stable_run_survives(void **state) {
  * grains goes back with them. */
 static void test_restore_after_removal(void **state) {
   (void)state;
-  sphdem_solver *s = NULL;
-  assert_int_equal(sphdem_create(&s), SPHDEM_OK);
-  const double lo[3] = {0, 0, 0}, hi[3] = {1, 1, 1}, g[3] = {0, 0, 0};
-  sphdem_param_set_vector(s, "constant/domain/min", lo);
-  sphdem_param_set_vector(s, "constant/domain/max", hi);
-  sphdem_param_set_word(s, "constant/domain/periodic", "(x y)");
+  sphdem_solver *s = unit_box("(x y)");
   assert_int_equal(sphdem_param_set_word(s, "constant/domain/lostParticles", "remove"), SPHDEM_OK);
   assert_int_equal(sphdem_param_set_word(s, "constant/physicsProperties/effects", "(fluid grains)"), SPHDEM_OK);
-  sphdem_param_set_real(s, "constant/transportProperties/soundSpeed", 10.0);
-  sphdem_param_set_vector(s, "constant/g/value", g);
   assert_int_equal(sphdem_param_set_real(s, "system/sphSchemes/guard/dtCollapse", 0.5), SPHDEM_OK);
   enum { N = 8, NP = N * N * N / 2 };
   static double x[3 * NP], m[NP];
