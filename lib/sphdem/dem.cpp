@@ -290,7 +290,7 @@ void Solver::build_incoming() {
   cl.in_start.assign(static_cast<std::size_t>(n) + 1, 0);
   for (std::size_t c = 0; c < ne; ++c) ++cl.in_start[g.src[cl.slot[c]] + 1];
   for (std::int64_t i = 0; i < n; ++i) cl.in_start[i + 1] += cl.in_start[i];
-  std::vector<std::int32_t>& pos = cl.where_o;  // (scratch kept by the list)
+  std::vector<std::int32_t>& pos = cl.where_o;  // (the list's scratch, freed below)
   pos.assign(cl.in_start.begin(), cl.in_start.end() - 1);
   std::vector<std::pair<std::int64_t, std::int32_t>>& ent = cl.in_sort;
   ent.resize(ne);
@@ -402,10 +402,11 @@ void Solver::remap_contact_list(const std::vector<std::int32_t>& order) {
 // plane) while the list stands, where the contact loop reads and writes them in place
 // ('springs_hot_'), and gr_.hist, per grain (partner id, spring), which files, the blow-up backup,
 // added or removed grains and the host see. springs_from_hist() moves them into a valid list (at
-// the first contact evaluation after a build); springs_to_hist() writes the per-grain view from
-// the list (the evaluating grain's contacts in the list's order, then its planes);
-// springs_to_cold() makes gr_.hist the only home again, before the list is rebuilt or the grains'
-// indices change.
+// the first contact evaluation after the list was built without them: the first build, after a
+// file was read, grains added or removed, or the backup restored); a rebuild carries them from
+// the old list's entries to the new one's directly; springs_to_hist() writes the per-grain view
+// from the list (the evaluating grain's contacts in the list's order, then its planes);
+// springs_to_cold() makes gr_.hist the only home again, before the grains' indices change.
 void Solver::springs_from_hist() {
   ContactList& cl = cl_;
   const GrainPacked& g = gpc_;

@@ -132,7 +132,7 @@ class Solver {
   }
   const WallSet& walls() const { return wl_; }
   FluidSet& fluid_mut() { return fl_; }
-  GrainSet& grains_mut() { return gr_; }
+  GrainSet& grains_mut() { return gr_; }  // (its springs, gr_.hist, may be stale: see grains())
 
   // Field access by name in persistent-id order (for the C ABI).
   std::size_t count(Phase ph) const;
@@ -271,7 +271,8 @@ class Solver {
   // or resized (grain_gen_); a re-sort carries it over.
   // in_start/in_entry: per grain, the entries of the other grains that name it (its other side of
   // those pairs), in the canonical order of their owners' keys; pf/ptj: per entry, the force on
-  // the owner and the torque on the partner of the last evaluation.
+  // the owner and the torque on the partner of the last evaluation; spr/son: per entry, the
+  // tangential spring (see springs_from_hist in dem.cpp).
   struct ContactList {
     std::vector<std::int32_t> start, slot;
     std::vector<std::int32_t> in_start, in_entry;
@@ -306,10 +307,10 @@ class Solver {
   void springs_to_hist();
   void springs_to_cold();
   void springs_flat(std::vector<std::int32_t>& st, std::vector<ContactHistory>& flat) const;
-  void backup_springs_to_flat();
+  void backup_springs_to_flat();  // before the list's entries change meaning mid-step
   void backup_constant_fields(int nt);
   void backup_coupling_fields(int nt);
-  void complete_backup();  // before the list's entries change meaning mid-step
+  void complete_backup();  // before a re-sort or a removal changes what a partial backup left out
   struct Backup {
     double t = 0;
     long long nstep = 0;

@@ -66,7 +66,9 @@ struct GrainSet {
   // rotation (friction / rollingResistance)
   std::vector<Vec3> w, alpha;          // angular velocity, angular acceleration of the last evaluation
   std::vector<Vec3> torque;            // contact torque of the last force evaluation [N m]
-  std::vector<std::vector<ContactHistory>> hist;  // tangential springs (friction)
+  // tangential springs (friction), per grain: where the solver's contact list holds them, a copy
+  // written on demand (Solver::grains(), files, the blow-up backup)
+  std::vector<std::vector<ContactHistory>> hist;
   std::size_t size() const { return id.size(); }
 };
 
