@@ -42,7 +42,6 @@ void Solver::pack_grains(GrainPacked& g, double range, bool natural) {
   g.grid.build(g.pos, range, g.order, 1, nt);
   auto rs = [nc](std::vector<double>& v) { v.resize(nc); };
   g.src.resize(nc);
-  g.owned_slot.resize(n);
   const std::int64_t nci = static_cast<std::int64_t>(nc);
   if (natural) {
     // slots in candidate order (the owned grains first, in their own order, then the images); the
@@ -56,8 +55,7 @@ void Solver::pack_grains(GrainPacked& g, double range, bool natural) {
       q.r = 0.5 * gr_.d[i];
       q.m = gr_.m[i];
       q.I = 0.1 * gr_.m[i] * gr_.d[i] * gr_.d[i];
-      g.src[s] = i;
-      if (s < static_cast<std::int64_t>(n)) g.owned_slot[i] = static_cast<std::int32_t>(s);
+      g.src[s] = i;  // (owned grain i is slot i: no owned_slot)
       const Vec3& p = g.pos[g.order[s]];
       g.bx[s] = p[0];
       g.by[s] = p[1];
@@ -65,6 +63,7 @@ void Solver::pack_grains(GrainPacked& g, double range, bool natural) {
     }
   } else {
     rs(g.x); rs(g.y); rs(g.z); rs(g.vx); rs(g.vy); rs(g.vz); rs(g.d); rs(g.m); rs(g.V);
+    g.owned_slot.resize(n);
 #pragma omp parallel for schedule(static) num_threads(nt)
     for (std::int64_t s = 0; s < nci; ++s) {
       const std::int32_t c = g.order[s];
@@ -156,7 +155,7 @@ void Solver::update_contact_pack(double dmax) {
   backup_springs_to_flat();
   // springs held by the old list: carried to the new one below (the grains keep their indices)
   const bool carry = springs_hot_;
-  // (kept between builds: a build allocates nothing once they have grown)
+  // (the list's scratch, freed at the end of the build)
   std::vector<std::int32_t>& ostart = cl.old_start;
   std::vector<Index>& opid = cl.old_pid;
   std::vector<Vec3>& ospr = cl.old_spr;
@@ -409,7 +408,6 @@ void Solver::remap_contact_list(const std::vector<std::int32_t>& order) {
 // springs_to_cold() makes gr_.hist the only home again, before the grains' indices change.
 void Solver::springs_from_hist() {
   ContactList& cl = cl_;
-  const GrainPacked& g = gpc_;
   const std::int64_t n = static_cast<std::int64_t>(gr_.size());
   const std::size_t np = mdl_.planes.size();
   const int nt = resolve_threads(mdl_.threads);
@@ -423,7 +421,7 @@ void Solver::springs_from_hist() {
       std::vector<ContactHistory>& h = gr_.hist[i];
       if (h.empty()) continue;
       for (std::int32_t c = cl.start[i]; c < cl.start[i + 1]; ++c) {
-        const Index partner = gr_.id[g.src[cl.slot[c]]];
+        const Index partner = cl.key[cl.slot[c]] / 27;
         for (const ContactHistory& e : h)
           if (e.partner == partner) {
             cl.spr[c] = e.xi;
@@ -445,22 +443,29 @@ void Solver::springs_from_hist() {
   hist_mirrored_ = false;
 }
 
+// Calls f(ContactHistory) for each spring grain i holds in the list: its contacts in the list's
+// order (the partner named by the slot's key, so this holds also while the grains' arrays are
+// being permuted), then its planes.
+template <class F>
+void Solver::each_hot_spring(std::int64_t i, F&& f) const {
+  const ContactList& cl = cl_;
+  const std::size_t np = mdl_.planes.size();
+  for (std::int32_t c = cl.start[i]; c < cl.start[i + 1]; ++c)
+    if (cl.son[c]) f(ContactHistory{cl.key[cl.slot[c]] / 27, cl.spr[c]});
+  for (std::size_t q = 0; q < np; ++q)
+    if (cl.pon[i * np + q]) f(ContactHistory{-1 - static_cast<Index>(q), cl.pspr[i * np + q]});
+}
+
 void Solver::springs_to_hist() {
   if (!springs_hot_ || hist_mirrored_) return;
-  const ContactList& cl = cl_;
-  const GrainPacked& g = gpc_;
   const std::int64_t n = static_cast<std::int64_t>(gr_.size());
-  const std::size_t np = mdl_.planes.size();
   const int nt = resolve_threads(mdl_.threads);
   gr_.hist.resize(static_cast<std::size_t>(n));
 #pragma omp parallel for schedule(static) num_threads(threads_for(n, nt))
   for (std::int64_t i = 0; i < n; ++i) {
     std::vector<ContactHistory>& h = gr_.hist[i];
     h.clear();
-    for (std::int32_t c = cl.start[i]; c < cl.start[i + 1]; ++c)
-      if (cl.son[c]) h.push_back(ContactHistory{gr_.id[g.src[cl.slot[c]]], cl.spr[c]});
-    for (std::size_t q = 0; q < np; ++q)
-      if (cl.pon[i * np + q]) h.push_back(ContactHistory{-1 - static_cast<Index>(q), cl.pspr[i * np + q]});
+    each_hot_spring(i, [&h](const ContactHistory& e) { h.push_back(e); });
   }
   hist_mirrored_ = true;
 }
@@ -484,15 +489,12 @@ void Solver::springs_flat(std::vector<std::int32_t>& st, std::vector<ContactHist
     for (std::size_t j = 0; j < n; ++j) std::copy(gr_.hist[j].begin(), gr_.hist[j].end(), out + st[j]);
     return;
   }
-  const ContactList& cl = cl_;
-  const std::size_t np = mdl_.planes.size();
   const std::int64_t ni = static_cast<std::int64_t>(n);
   const int nt = resolve_threads(mdl_.threads);
 #pragma omp parallel for schedule(static) num_threads(threads_for(ni, nt))
   for (std::int64_t i = 0; i < ni; ++i) {
     std::int32_t k = 0;
-    for (std::int32_t c = cl.start[i]; c < cl.start[i + 1]; ++c) k += cl.son[c];
-    for (std::size_t q = 0; q < np; ++q) k += cl.pon[i * np + q];
+    each_hot_spring(i, [&k](const ContactHistory&) { ++k; });
     st[i + 1] = k;
   }
   for (std::size_t i = 0; i < n; ++i) st[i + 1] += st[i];
@@ -500,10 +502,7 @@ void Solver::springs_flat(std::vector<std::int32_t>& st, std::vector<ContactHist
 #pragma omp parallel for schedule(static) num_threads(threads_for(ni, nt))
   for (std::int64_t i = 0; i < ni; ++i) {
     ContactHistory* out = flat.data() + st[i];
-    for (std::int32_t c = cl.start[i]; c < cl.start[i + 1]; ++c)
-      if (cl.son[c]) *out++ = ContactHistory{cl.key[cl.slot[c]] / 27, cl.spr[c]};
-    for (std::size_t q = 0; q < np; ++q)
-      if (cl.pon[i * np + q]) *out++ = ContactHistory{-1 - static_cast<Index>(q), cl.pspr[i * np + q]};
+    each_hot_spring(i, [&out](const ContactHistory& e) { *out++ = e; });
   }
 }
 

@@ -307,6 +307,7 @@ class Solver {
   void springs_to_hist();
   void springs_to_cold();
   void springs_flat(std::vector<std::int32_t>& st, std::vector<ContactHistory>& flat) const;
+  template <class F> void each_hot_spring(std::int64_t i, F&& f) const;
   void backup_springs_to_flat();  // before the list's entries change meaning mid-step
   void backup_constant_fields(int nt);
   void backup_coupling_fields(int nt);
