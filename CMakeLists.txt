@@ -27,8 +27,11 @@ if(SPHDEM_NATIVE AND NOT SPHDEM_SANITIZE AND NOT SPHDEM_TSAN)
   add_compile_options($<$<COMPILE_LANGUAGE:C,CXX>:-march=native>)
 endif()
 add_compile_options($<$<COMPILE_LANGUAGE:C,CXX>:-Wall> $<$<COMPILE_LANGUAGE:C,CXX>:-Wextra>)
-# sqrt and friends never set errno here, which lets the pair loops vectorise
-add_compile_options($<$<COMPILE_LANGUAGE:C,CXX>:-fno-math-errno>)
+# sqrt and friends never set errno here, which lets the pair loops vectorise; and no code traps on
+# floating-point exceptions (a blow-up is found by the guard's finite checks), which lets GCC turn
+# the kernels' "t > 0 ? t : 0" into a select where the target has no masked arithmetic (AVX2:
+# without it the pair loops ran scalar, 3 to 4 times slower than on AVX-512)
+add_compile_options($<$<COMPILE_LANGUAGE:C,CXX>:-fno-math-errno> $<$<COMPILE_LANGUAGE:C,CXX>:-fno-trapping-math>)
 if(SPHDEM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

@@ -1,12 +1,13 @@
 // sphdem — neighbour filtering for the gather loops: from the contiguous candidate ranges of the
 // cell grid, keep the slots within the pair cut-off r < 2 max(h_a, h_b) (self excluded). The
 // compressed list is then processed by a branch-free, vectorisable interaction loop. With AVX-512
-// the distance test runs 8 candidates at a time.
+// or AVX2 the distance test runs 8 candidates at a time (AVX2: two 4-wide tests and a permutation
+// from a table in place of the compress instruction).
 #pragma once
 #include <cstdint>
 #include <vector>
 
-#ifdef __AVX512F__
+#if defined(__AVX512F__) || (defined(__AVX2__) && defined(__FMA__))
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"  // GCC 12 false positive in avx512fintrin.h
 #include <immintrin.h>
@@ -15,12 +16,104 @@
 
 namespace sphdem {
 
+#if !defined(__AVX512F__) && defined(__AVX2__) && defined(__FMA__)
+namespace detail {
+// AVX2 has no compress instruction: for each 8-bit mask of kept candidates, the permutation that
+// moves the kept lanes to the front (an 8 KiB table, computed at compile time).
+struct CompressTable {
+  alignas(32) std::int32_t perm[256][8];
+  constexpr CompressTable() : perm{} {
+    for (int m = 0; m < 256; ++m) {
+      int n = 0;
+      for (int l = 0; l < 8; ++l)
+        if (m & (1 << l)) perm[m][n++] = l;
+      for (; n < 8; ++n) perm[m][n] = 0;
+    }
+  }
+};
+inline constexpr CompressTable compress_table{};
+
+// Writes the candidate ids k .. k+7 whose bit is set in m to out[n..] (8 entries written), and
+// returns the new count.
+inline int compress8(unsigned m, std::int32_t k, std::int32_t* __restrict out, int n) {
+  const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  const __m256i perm = _mm256_load_si256(reinterpret_cast<const __m256i*>(compress_table.perm[m]));
+  const __m256i ids = _mm256_add_epi32(_mm256_set1_epi32(k), _mm256_permutevar8x32_epi32(iota, perm));
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + n), ids);
+  return n + __builtin_popcount(m);
+}
+
+// r^2 of four candidates from (xa, ya, za).
+inline __m256d r2_4(__m256d xa, __m256d ya, __m256d za, const double* x, const double* y, const double* z) {
+  const __m256d dx = _mm256_sub_pd(xa, _mm256_loadu_pd(x));
+  const __m256d dy = _mm256_sub_pd(ya, _mm256_loadu_pd(y));
+  const __m256d dz = _mm256_sub_pd(za, _mm256_loadu_pd(z));
+  return _mm256_fmadd_pd(dz, dz, _mm256_fmadd_pd(dy, dy, _mm256_mul_pd(dx, dx)));
+}
+// The same for the last 1..7 candidates of a range: lanes at or past 'rem' are not read (their
+// mask bits are cleared by tail_bits).
+inline __m256i lanes(int rem, int first) {
+  return _mm256_cmpgt_epi64(_mm256_set1_epi64x(rem), _mm256_setr_epi64x(first, first + 1, first + 2, first + 3));
+}
+inline __m256d r2_4m(__m256d xa, __m256d ya, __m256d za, const double* x, const double* y, const double* z, __m256i lm) {
+  const __m256d dx = _mm256_sub_pd(xa, _mm256_maskload_pd(x, lm));
+  const __m256d dy = _mm256_sub_pd(ya, _mm256_maskload_pd(y, lm));
+  const __m256d dz = _mm256_sub_pd(za, _mm256_maskload_pd(z, lm));
+  return _mm256_fmadd_pd(dz, dz, _mm256_fmadd_pd(dy, dy, _mm256_mul_pd(dx, dx)));
+}
+inline unsigned tail_bits(int rem) { return (1u << rem) - 1u; }
+}  // namespace detail
+#endif
+
+// The kept/dropped bits of every candidate a filter tested, a byte per block of up to 8 candidates
+// in the order tested, so that a second pass over the same candidates (the same query point, the
+// same cut-offs, the same cell ranges) rebuilds the same neighbour list without the distance tests:
+// the continuity pass records, the momentum pass replays (~45 bytes per particle, where the list
+// itself would take ~300).
+struct NoRecord {
+  inline void operator()(unsigned) const {}
+};
+struct MaskWriter {
+  std::uint8_t* p;
+  inline void operator()(unsigned m) { *p++ = static_cast<std::uint8_t>(m); }
+};
+// Blocks a filter over [b, e) records.
+inline std::int32_t mask_blocks(std::int32_t b, std::int32_t e) { return (e - b + 7) >> 3; }
+
+// Writes the ids k + l of the set bits l of m (8 bits) to out[n..] and returns the new count; out
+// must have room for 8 entries past n.
+inline int compress_ids(unsigned m, std::int32_t k, std::int32_t* __restrict out, int n) {
+#ifdef __AVX512F__
+  const __m256i ids = _mm256_add_epi32(_mm256_set1_epi32(k), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + n), _mm256_maskz_compress_epi32(static_cast<__mmask8>(m), ids));
+  return n + __builtin_popcount(m);
+#elif defined(__AVX2__) && defined(__FMA__)
+  return detail::compress8(m, k, out, n);
+#else
+  for (int l = 0; l < 8; ++l) {
+    out[n] = k + l;
+    n += (m >> l) & 1u;
+  }
+  return n;
+#endif
+}
+
+// The neighbour list a recording filter_range call built over [b, e), from its masks (advances rd).
+inline int replay_range(const std::uint8_t*& rd, std::int32_t b, std::int32_t e, std::int32_t* __restrict out, int n) {
+  for (std::int32_t k = b; k < e; k += 8) n = compress_ids(*rd++, k, out, n);
+  return n;
+}
+
 // Appends to out (which must have room for e - b more entries) and returns the new count.
 // ExcludeZero drops candidates at distance 0 (the particle itself in a gather over its own set).
-template <bool ExcludeZero = true>
+// MinCut: the cut-off is min(ha4, hh4[k]) instead of the max, so that an array holding +inf for the
+// candidates wanted and -1 for the others filters by the query's own support and by kind at once.
+// rec(m) receives the kept bits of each block of 8 candidates, the last one of the range shorter
+// (see MaskWriter).
+template <bool ExcludeZero = true, bool MinCut = false, class Rec = NoRecord>
 inline int filter_range(const double* __restrict x, const double* __restrict y, const double* __restrict z,
                         const double* __restrict hh4, std::int32_t b, std::int32_t e, double xa, double ya,
-                        double za, double ha4, std::int32_t* __restrict out, int n) {
+                        double za, double ha4, std::int32_t* __restrict out, int n, Rec&& rec = Rec()) {
   std::int32_t k = b;
 #ifdef __AVX512F__
   const __m512d vxa = _mm512_set1_pd(xa), vya = _mm512_set1_pd(ya), vza = _mm512_set1_pd(za);
@@ -31,9 +124,10 @@ inline int filter_range(const double* __restrict x, const double* __restrict y, 
     const __m512d dy = _mm512_sub_pd(vya, _mm512_loadu_pd(y + k));
     const __m512d dz = _mm512_sub_pd(vza, _mm512_loadu_pd(z + k));
     const __m512d r2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
-    const __m512d c = _mm512_max_pd(vh, _mm512_loadu_pd(hh4 + k));
+    const __m512d c = (MinCut ? _mm512_min_pd : _mm512_max_pd)(vh, _mm512_loadu_pd(hh4 + k));
     const __mmask8 m = ExcludeZero ? (_mm512_cmp_pd_mask(r2, c, _CMP_LT_OQ) & _mm512_cmp_pd_mask(r2, zero, _CMP_GT_OQ))
                                    : _mm512_cmp_pd_mask(r2, c, _CMP_LT_OQ);
+    rec(static_cast<unsigned>(m));
     const __m256i ids = _mm256_add_epi32(_mm256_set1_epi32(k), iota);
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + n), _mm256_maskz_compress_epi32(m, ids));
     n += __builtin_popcount(static_cast<unsigned>(m));
@@ -46,21 +140,66 @@ inline int filter_range(const double* __restrict x, const double* __restrict y, 
     const __m512d dy = _mm512_sub_pd(vya, _mm512_maskz_loadu_pd(lm, y + k));
     const __m512d dz = _mm512_sub_pd(vza, _mm512_maskz_loadu_pd(lm, z + k));
     const __m512d r2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
-    const __m512d c = _mm512_max_pd(vh, _mm512_maskz_loadu_pd(lm, hh4 + k));
+    const __m512d c = (MinCut ? _mm512_min_pd : _mm512_max_pd)(vh, _mm512_maskz_loadu_pd(lm, hh4 + k));
     const __mmask8 m = ExcludeZero ? (_mm512_mask_cmp_pd_mask(lm, r2, c, _CMP_LT_OQ) & _mm512_cmp_pd_mask(r2, zero, _CMP_GT_OQ))
                                    : _mm512_mask_cmp_pd_mask(lm, r2, c, _CMP_LT_OQ);
+    rec(static_cast<unsigned>(m));
     const __m256i ids = _mm256_add_epi32(_mm256_set1_epi32(k), iota);
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + n), _mm256_maskz_compress_epi32(m, ids));
     n += __builtin_popcount(static_cast<unsigned>(m));
     k = e;
   }
+#elif defined(__AVX2__) && defined(__FMA__)
+  // 8 candidates at a time
+  const __m256d vxa = _mm256_set1_pd(xa), vya = _mm256_set1_pd(ya), vza = _mm256_set1_pd(za);
+  const __m256d vh = _mm256_set1_pd(ha4), zero = _mm256_setzero_pd();
+  for (; k + 8 <= e; k += 8) {
+    const __m256d r2a = detail::r2_4(vxa, vya, vza, x + k, y + k, z + k);
+    const __m256d r2b = detail::r2_4(vxa, vya, vza, x + k + 4, y + k + 4, z + k + 4);
+    const __m256d ca = (MinCut ? _mm256_min_pd : _mm256_max_pd)(vh, _mm256_loadu_pd(hh4 + k));
+    const __m256d cb = (MinCut ? _mm256_min_pd : _mm256_max_pd)(vh, _mm256_loadu_pd(hh4 + k + 4));
+    __m256d ka = _mm256_cmp_pd(r2a, ca, _CMP_LT_OQ), kb = _mm256_cmp_pd(r2b, cb, _CMP_LT_OQ);
+    if (ExcludeZero) {
+      ka = _mm256_and_pd(ka, _mm256_cmp_pd(r2a, zero, _CMP_GT_OQ));
+      kb = _mm256_and_pd(kb, _mm256_cmp_pd(r2b, zero, _CMP_GT_OQ));
+    }
+    const unsigned m = static_cast<unsigned>(_mm256_movemask_pd(ka)) | (static_cast<unsigned>(_mm256_movemask_pd(kb)) << 4);
+    rec(m);
+    n = detail::compress8(m, k, out, n);
+  }
+  // the last 1..7 candidates with masked loads, as for AVX-512 (a range holds ~11)
+  if (k < e) {
+    const int rem = e - k;
+    const __m256i la = detail::lanes(rem, 0), lb = detail::lanes(rem, 4);
+    const __m256d r2a = detail::r2_4m(vxa, vya, vza, x + k, y + k, z + k, la);
+    const __m256d r2b = detail::r2_4m(vxa, vya, vza, x + k + 4, y + k + 4, z + k + 4, lb);
+    const __m256d ca = (MinCut ? _mm256_min_pd : _mm256_max_pd)(vh, _mm256_maskload_pd(hh4 + k, la));
+    const __m256d cb = (MinCut ? _mm256_min_pd : _mm256_max_pd)(vh, _mm256_maskload_pd(hh4 + k + 4, lb));
+    __m256d ka = _mm256_cmp_pd(r2a, ca, _CMP_LT_OQ), kb = _mm256_cmp_pd(r2b, cb, _CMP_LT_OQ);
+    if (ExcludeZero) {
+      ka = _mm256_and_pd(ka, _mm256_cmp_pd(r2a, zero, _CMP_GT_OQ));
+      kb = _mm256_and_pd(kb, _mm256_cmp_pd(r2b, zero, _CMP_GT_OQ));
+    }
+    const unsigned m = (static_cast<unsigned>(_mm256_movemask_pd(ka)) | (static_cast<unsigned>(_mm256_movemask_pd(kb)) << 4)) &
+                       detail::tail_bits(rem);
+    rec(m);
+    n = detail::compress8(m, k, out, n);
+    k = e;
+  }
 #endif
-  for (; k < e; ++k) {
-    const double dx = xa - x[k], dy = ya - y[k], dz = za - z[k];
-    const double r2 = dx * dx + dy * dy + dz * dz;
-    const double c = ha4 > hh4[k] ? ha4 : hh4[k];
-    out[n] = k;
-    n += ExcludeZero ? ((r2 < c) & (r2 > 0.0)) : (r2 < c);
+  for (; k < e; k += 8) {  // blocks of 8, as the vector forms, for the masks recorded
+    unsigned m = 0;
+    const std::int32_t kend = k + 8 < e ? k + 8 : e;
+    for (std::int32_t l = k; l < kend; ++l) {
+      const double dx = xa - x[l], dy = ya - y[l], dz = za - z[l];
+      const double r2 = dx * dx + dy * dy + dz * dz;
+      const double c = MinCut ? (ha4 < hh4[l] ? ha4 : hh4[l]) : (ha4 > hh4[l] ? ha4 : hh4[l]);
+      const unsigned keep = ExcludeZero ? ((r2 < c) & (r2 > 0.0)) : (r2 < c);
+      m |= keep << (l - k);
+      out[n] = l;
+      n += keep;
+    }
+    rec(m);
   }
   return n;
 }
@@ -94,6 +233,26 @@ inline int filter_range_const(const double* __restrict x, const double* __restri
     const __m256i ids = _mm256_add_epi32(_mm256_set1_epi32(k), iota);
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + n), _mm256_maskz_compress_epi32(m, ids));
     n += __builtin_popcount(static_cast<unsigned>(m));
+    k = e;
+  }
+#elif defined(__AVX2__) && defined(__FMA__)
+  const __m256d vxa = _mm256_set1_pd(xa), vya = _mm256_set1_pd(ya), vza = _mm256_set1_pd(za);
+  const __m256d vc = _mm256_set1_pd(cut2);
+  for (; k + 8 <= e; k += 8) {
+    const __m256d r2a = detail::r2_4(vxa, vya, vza, x + k, y + k, z + k);
+    const __m256d r2b = detail::r2_4(vxa, vya, vza, x + k + 4, y + k + 4, z + k + 4);
+    const unsigned m = static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(r2a, vc, _CMP_LT_OQ))) |
+                       (static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(r2b, vc, _CMP_LT_OQ))) << 4);
+    n = detail::compress8(m, k, out, n);
+  }
+  if (k < e) {
+    const int rem = e - k;
+    const __m256d r2a = detail::r2_4m(vxa, vya, vza, x + k, y + k, z + k, detail::lanes(rem, 0));
+    const __m256d r2b = detail::r2_4m(vxa, vya, vza, x + k + 4, y + k + 4, z + k + 4, detail::lanes(rem, 4));
+    const unsigned m = (static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(r2a, vc, _CMP_LT_OQ))) |
+                        (static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(r2b, vc, _CMP_LT_OQ))) << 4)) &
+                       detail::tail_bits(rem);
+    n = detail::compress8(m, k, out, n);
     k = e;
   }
 #endif

@@ -222,6 +222,7 @@ class Solver {
   // Neighbour structures (internal, public for the module implementations).
   struct FluidPacked {
     std::vector<double> x, y, z, vx, vy, vz, m, rho, h, ih, hh4, irho, P, pterm, iomega, fmask, eps;
+    std::vector<double> fcut;  // +inf for fluid slots, -1 for walls: the wall stages' filter (min cut-off)
     std::vector<double> apx, apy, apz;  // pressure + viscous acceleration (coupling)
     std::vector<std::int32_t> src;  // owned index or -1 - wall index
     std::vector<std::int32_t> owned_slot;  // packed slot of each owned particle
@@ -233,6 +234,14 @@ class Solver {
     std::vector<std::int32_t> order;
     CellGrid grid;
     double hmax = 0;
+    // The filters' masks (filter.hpp, MaskWriter) of each owned particle's gather, recorded by the
+    // continuity pass and replayed by the momentum pass, and of each wall slot's (wall_slots[q]),
+    // recorded by the velocity pass and replayed by the pressure pass: per-thread buffers, and
+    // where each particle's masks start, (position << 8) | thread. Valid while *_epoch equals
+    // epoch, which each pack advances.
+    std::vector<std::vector<std::uint8_t>> cmask, wmask;
+    std::vector<std::int64_t> cmask_at, wmask_at;
+    std::uint64_t epoch = 0, cmask_epoch = 0, wmask_epoch = 0;
   } fp_;
   struct GrainPacked {
     std::vector<double> x, y, z, vx, vy, vz, d, m, V;

@@ -4,9 +4,12 @@
 // The pair loop is a template over the kernel, the physical viscosity operator and the artificial
 // viscosity switch; the instantiation is chosen once at initialize, so an effect that is off costs
 // nothing per pair. Every owned particle gathers from its neighbours (each pair is evaluated from
-// both sides), which makes the result independent of the thread count, bit for bit.
+// both sides), which makes the result independent of the thread count, bit for bit. The second
+// pass over the same candidates (momentum after continuity, wall pressure after wall velocity)
+// rebuilds its neighbour lists from the masks the first pass's filter recorded (filter.hpp).
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "coupling.hpp"
@@ -103,7 +106,7 @@ void Solver::stage_fluid_pack() {
   auto rs = [nc](std::vector<double>& v) { v.resize(nc); };
   rs(p.x); rs(p.y); rs(p.z); rs(p.vx); rs(p.vy); rs(p.vz); rs(p.m); rs(p.rho); rs(p.h); rs(p.P);
   rs(p.ih); rs(p.hh4); rs(p.irho);
-  rs(p.pterm); rs(p.iomega); rs(p.fmask);
+  rs(p.pterm); rs(p.iomega); rs(p.fmask); rs(p.fcut);
   const bool has_eps = !fl_.eps.empty();
   if (has_eps) rs(p.eps);
   p.src.resize(nc);
@@ -132,6 +135,7 @@ void Solver::stage_fluid_pack() {
       p.h[s] = fl_.h[i];
       p.P[s] = 0.0;
       p.fmask[s] = 1.0;
+      p.fcut[s] = std::numeric_limits<double>::infinity();
       if (has_eps) p.eps[s] = fl_.eps[i];
       if (static_cast<std::size_t>(c) < nf) p.owned_slot[i] = static_cast<std::int32_t>(s);
     } else {
@@ -143,6 +147,7 @@ void Solver::stage_fluid_pack() {
       p.P[s] = 0.0;
       p.iomega[s] = 1.0;
       p.fmask[s] = 0.0;
+      p.fcut[s] = -1.0;
       if (has_eps) p.eps[s] = 1.0;
     }
   }
@@ -185,6 +190,9 @@ void Solver::stage_fluid_pack() {
   p.wall_slots.clear();
   for (std::size_t s = 0; s < nc; ++s)
     if (p.wall_active[s]) p.wall_slots.push_back(static_cast<std::int32_t>(s));
+  ++p.epoch;  // the masks recorded before this pack do not describe its slots
+  p.cmask_at.resize(nf);
+  p.wmask_at.resize(p.wall_slots.size());
 }
 
 // Adami, Hu & Adams (2012) generalized wall boundary: wall pressure from the surrounding fluid
@@ -193,36 +201,79 @@ void Solver::stage_fluid_pack() {
 // step: before the continuity pass (velocity only, from the half-step fluid velocity) and before
 // the momentum pass (pressure, and velocity from the predicted fluid velocity).
 namespace {
+// The candidates of query point (x, y, z) kept by filter (a filter_range call with a MaskWriter
+// appended), written to nb.idx, returning their count; the masks go to thread tid's buffer buf,
+// and where they start to at.
+template <class Filter>
+inline int gather_recorded(const CellGrid& grid, double x, double y, double z, NeighbourScratch& nb,
+                           std::vector<std::uint8_t>& buf, std::int64_t& pos, int tid, std::int64_t& at,
+                           Filter&& filter) {
+  int cnt = 0;
+  at = (pos << 8) | tid;
+  grid.for_ranges(Vec3(x, y, z), [&](std::int32_t b, std::int32_t e) {
+    nb.ensure(cnt + (e - b));
+    const std::int64_t need = pos + mask_blocks(b, e);
+    if (static_cast<std::int64_t>(buf.size()) < need) buf.resize(static_cast<std::size_t>(need + need / 4 + 4096));
+    MaskWriter wr{buf.data() + pos};
+    cnt = filter(b, e, nb.idx.data(), cnt, wr);
+    pos = wr.p - buf.data();
+  });
+  return cnt;
+}
+// The same list again, from the masks recorded at 'at'.
+inline int gather_replayed(const CellGrid& grid, double x, double y, double z, NeighbourScratch& nb,
+                           const std::vector<std::vector<std::uint8_t>>& bufs, std::int64_t at) {
+  int cnt = 0;
+  const std::uint8_t* rd = bufs[static_cast<std::size_t>(at & 255)].data() + (at >> 8);
+  grid.for_ranges(Vec3(x, y, z), [&](std::int32_t b, std::int32_t e) {
+    nb.ensure(cnt + (e - b));
+    cnt = replay_range(rd, b, e, nb.idx.data(), cnt);
+  });
+  return cnt;
+}
+
 template <class K>
 void wall_loop(Solver& S, const Model& mdl, WallSet& wl, std::size_t nprimary, bool with_pressure, int nt) {
   auto& p = S.fp_;
   const std::int64_t nws = static_cast<std::int64_t>(p.wall_slots.size());
   const double B = mdl.B, rho0 = mdl.rho0, igam = 1.0 / mdl.gamma;
   const Vec3 g = mdl.g;
+  // the pressure pass replays the candidates the velocity pass kept (same positions and h)
+  const bool replay = with_pressure && p.wmask_epoch == p.epoch;
+  if (p.wmask.size() < static_cast<std::size_t>(nt)) p.wmask.resize(nt);
 #pragma omp parallel num_threads(nt)
   {
-    NeighbourScratch& nb = S.scratch(omp_thread());
+    const int tid = omp_thread();
+    NeighbourScratch& nb = S.scratch(tid);
+    std::vector<std::uint8_t>& buf = p.wmask[tid];
+    std::int64_t pos = 0;
 #pragma omp for schedule(dynamic, 64)
     for (std::int64_t q = 0; q < nws; ++q) {
       const std::int32_t s = p.wall_slots[q];
       const std::int32_t w = -1 - p.src[s];
       const double xw = p.x[s], yw = p.y[s], zw = p.z[s], ihw = p.ih[s], hw4 = p.hh4[s];
-      int cnt = 0;
-      p.grid.for_ranges(Vec3(xw, yw, zw), [&](std::int32_t b, std::int32_t e) {
-        nb.ensure(cnt + (e - b));
-        cnt = filter_range(p.x.data(), p.y.data(), p.z.data(), p.hh4.data(), b, e, xw, yw, zw, hw4, nb.idx.data(), cnt);
-      });
+      int cnt;
+      if (replay) {
+        cnt = gather_replayed(p.grid, xw, yw, zw, nb, p.wmask, p.wmask_at[q]);
+      } else {
+        // fluid candidates within the wall particle's own support 2 h_w (its kernel is the one used)
+        cnt = gather_recorded(p.grid, xw, yw, zw, nb, buf, pos, tid, p.wmask_at[q],
+                              [&](std::int32_t b, std::int32_t e, std::int32_t* out, int n, MaskWriter& wr) {
+                                return filter_range<false, true>(p.x.data(), p.y.data(), p.z.data(), p.fcut.data(), b, e,
+                                                                 xw, yw, zw, hw4, out, n, wr);
+                              });
+      }
       const std::int32_t* __restrict idx = nb.idx.data();
       const double *__restrict X = p.x.data(), *__restrict Y = p.y.data(), *__restrict Z = p.z.data();
       const double *__restrict VX = p.vx.data(), *__restrict VY = p.vy.data(), *__restrict VZ = p.vz.data();
-      const double *__restrict FM = p.fmask.data(), *__restrict PP = p.P.data(), *__restrict RHO = p.rho.data();
+      const double *__restrict PP = p.P.data(), *__restrict RHO = p.rho.data();
       double sw = 0, sp = 0, srx = 0, sry = 0, srz = 0, svx = 0, svy = 0, svz = 0;
       if (with_pressure) {
 #pragma omp simd reduction(+ : sw, sp, srx, sry, srz, svx, svy, svz)
         for (int t = 0; t < cnt; ++t) {
           const std::int32_t k = idx[t];
           const double dx = xw - X[k], dy = yw - Y[k], dz = zw - Z[k];
-          const double W = K::W_ih(std::sqrt(dx * dx + dy * dy + dz * dz), ihw) * FM[k];  // fluid only
+          const double W = K::W_ih(std::sqrt(dx * dx + dy * dy + dz * dz), ihw);
           sw += W;
           svx += VX[k] * W;
           svy += VY[k] * W;
@@ -238,7 +289,7 @@ void wall_loop(Solver& S, const Model& mdl, WallSet& wl, std::size_t nprimary, b
         for (int t = 0; t < cnt; ++t) {
           const std::int32_t k = idx[t];
           const double dx = xw - X[k], dy = yw - Y[k], dz = zw - Z[k];
-          const double W = K::W_ih(std::sqrt(dx * dx + dy * dy + dz * dz), ihw) * FM[k];
+          const double W = K::W_ih(std::sqrt(dx * dx + dy * dy + dz * dz), ihw);
           sw += W;
           svx += VX[k] * W;
           svy += VY[k] * W;
@@ -266,6 +317,7 @@ void wall_loop(Solver& S, const Model& mdl, WallSet& wl, std::size_t nprimary, b
       }
     }
   }
+  if (!replay && nt <= 256) p.wmask_epoch = p.epoch;
 }
 }  // namespace
 
@@ -290,19 +342,23 @@ void continuity_loop(Solver& S, const int nt, const double dt) {
   auto& p = S.fp_;
   FluidSet& fl = S.fluid_mut();
   const std::int64_t n = static_cast<std::int64_t>(fl.size());
+  if (p.cmask.size() < static_cast<std::size_t>(nt)) p.cmask.resize(nt);
 #pragma omp parallel num_threads(nt)
   {
-    NeighbourScratch& nb = S.scratch(omp_thread());
+    const int tid = omp_thread();
+    NeighbourScratch& nb = S.scratch(tid);
+    std::vector<std::uint8_t>& buf = p.cmask[tid];
+    std::int64_t pos = 0;
 #pragma omp for schedule(dynamic, 64)
     for (std::int64_t a = 0; a < n; ++a) {
       const std::int32_t ka = p.owned_slot[a];
       const double xa = p.x[ka], ya = p.y[ka], za = p.z[ka], iha = p.ih[ka], ha4 = p.hh4[ka];
       const double vxa = p.vx[ka], vya = p.vy[ka], vza = p.vz[ka];
-      int cnt = 0;
-      p.grid.for_ranges(Vec3(xa, ya, za), [&](std::int32_t b, std::int32_t e) {
-        nb.ensure(cnt + (e - b));
-        cnt = filter_range(p.x.data(), p.y.data(), p.z.data(), p.hh4.data(), b, e, xa, ya, za, ha4, nb.idx.data(), cnt);
-      });
+      const int cnt = gather_recorded(p.grid, xa, ya, za, nb, buf, pos, tid, p.cmask_at[a],
+                                      [&](std::int32_t b, std::int32_t e, std::int32_t* out, int n, MaskWriter& wr) {
+                                        return filter_range(p.x.data(), p.y.data(), p.z.data(), p.hh4.data(), b, e, xa,
+                                                            ya, za, ha4, out, n, wr);
+                                      });
       const std::int32_t* __restrict idx = nb.idx.data();
       const double *__restrict X = p.x.data(), *__restrict Y = p.y.data(), *__restrict Z = p.z.data();
       const double *__restrict VX = p.vx.data(), *__restrict VY = p.vy.data(), *__restrict VZ = p.vz.data();
@@ -325,6 +381,7 @@ void continuity_loop(Solver& S, const int nt, const double dt) {
       fl.rho[a] += dt * fl.drho[a];
     }
   }
+  if (nt <= 256) p.cmask_epoch = p.epoch;
 }
 }  // namespace
 
@@ -351,6 +408,8 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum) {
   FluidSet& fl = S.fluid_mut();
   const std::int64_t n = static_cast<std::int64_t>(fl.size());
   const bool keep_pv = !fl.a_pv.empty(), geps = !fl.grad_eps.empty();
+  // the continuity pass of this step tested the same candidates (same positions and h): replay
+  const bool replay = p.cmask_epoch == p.epoch;
   long long neigh = 0;
 #pragma omp parallel num_threads(nt) reduction(+ : neigh)
   {
@@ -362,10 +421,14 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum) {
       const double vxa = p.vx[ka], vya = p.vy[ka], vza = p.vz[ka];
       const double rhoa = p.rho[ka], irhoa = p.irho[ka], pa = p.pterm[ka], ioa = p.iomega[ka];
       int cnt = 0;
-      p.grid.for_ranges(Vec3(xa, ya, za), [&](std::int32_t b, std::int32_t e) {
-        nb.ensure(cnt + (e - b));
-        cnt = filter_range(p.x.data(), p.y.data(), p.z.data(), p.hh4.data(), b, e, xa, ya, za, ha4, nb.idx.data(), cnt);
-      });
+      if (replay) {
+        cnt = gather_replayed(p.grid, xa, ya, za, nb, p.cmask, p.cmask_at[a]);
+      } else {
+        p.grid.for_ranges(Vec3(xa, ya, za), [&](std::int32_t b, std::int32_t e) {
+          nb.ensure(cnt + (e - b));
+          cnt = filter_range(p.x.data(), p.y.data(), p.z.data(), p.hh4.data(), b, e, xa, ya, za, ha4, nb.idx.data(), cnt);
+        });
+      }
       const std::int32_t* __restrict idx = nb.idx.data();
       const double *__restrict X = p.x.data(), *__restrict Y = p.y.data(), *__restrict Z = p.z.data();
       const double *__restrict VX = p.vx.data(), *__restrict VY = p.vy.data(), *__restrict VZ = p.vz.data();

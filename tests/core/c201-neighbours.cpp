@@ -2,12 +2,14 @@
 // force search with minimum-image distances finds.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <set>
 #include <tuple>
 
 #include "cmocka_cxx.hpp"
 #include "sphdem/error.hpp"
+#include "sphdem/filter.hpp"
 #include "sphdem/grid.hpp"
 
 using namespace sphdem;
@@ -66,6 +68,90 @@ static void test_open_box(void**) { run_case({false, false, false}, 0.11, 800, 1
 static void test_periodic_xy(void**) { run_case({true, true, false}, 0.13, 800, 2); }
 static void test_periodic_all(void**) { run_case({true, true, true}, 0.2, 600, 3); }
 
+// The pair loops' filters (vectorised where the CPU allows: AVX-512, AVX2 with its permutation
+// table and masked tails) keep exactly the candidates their definition keeps, in order, for every
+// range length (the 8-wide blocks and the 1..7 tails), with candidates on the cut-off, at distance
+// 0, and with the per-candidate cut-offs of the wall filter (+inf, -1).
+static std::vector<std::int32_t> filter_reference(const std::vector<double>& x, const std::vector<double>& y,
+                                                  const std::vector<double>& z, const std::vector<double>& c4, int b,
+                                                  int e, const double* q, double qc, bool exclude_zero, int mode) {
+  std::vector<std::int32_t> out;
+  for (int k = b; k < e; ++k) {
+    const double dx = q[0] - x[k], dy = q[1] - y[k], dz = q[2] - z[k];
+    const double r2 = dx * dx + dy * dy + dz * dz;
+    const double c = mode == 0 ? std::max(qc, c4[k]) : mode == 1 ? std::min(qc, c4[k]) : qc;
+    if (r2 < c && (!exclude_zero || r2 > 0.0)) out.push_back(k);
+  }
+  return out;
+}
+
+static void test_filters_against_definition(void**) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  const int n = 600;
+  std::vector<double> x(n), y(n), z(n), c4(n), cut(n);
+  const double q[3] = {0.1, -0.2, 0.05};
+  for (int k = 0; k < n; ++k) {
+    x[k] = q[0] + U(rng);
+    y[k] = q[1] + U(rng);
+    z[k] = q[2] + U(rng);
+    c4[k] = 0.5 + 0.5 * U(rng);
+    cut[k] = U(rng) < 0 ? std::numeric_limits<double>::infinity() : -1.0;
+    if (k % 17 == 0) { x[k] = q[0]; y[k] = q[1]; z[k] = q[2]; }  // distance 0
+    if (k % 13 == 0) { x[k] = q[0] + 0.75; y[k] = q[1]; z[k] = q[2]; c4[k] = 0.5625; }  // on the cut-off
+  }
+  const double qc = 0.6;
+  int kept = 0, checked = 0;
+  std::vector<std::int32_t> out(n + 64);
+  for (int len = 0; len <= 40; ++len)
+    for (int b = 0; b + len <= n; b += 37) {
+      const int e = b + len;
+      auto same = [&](int cnt, const std::vector<std::int32_t>& ref) {
+        assert_int_equal(cnt, static_cast<int>(ref.size()));
+        for (int t = 0; t < cnt; ++t) assert_int_equal(out[t], ref[t]);
+        kept += cnt;
+        ++checked;
+      };
+      same(filter_range<true>(x.data(), y.data(), z.data(), c4.data(), b, e, q[0], q[1], q[2], qc, out.data(), 0),
+           filter_reference(x, y, z, c4, b, e, q, qc, true, 0));
+      same(filter_range<false>(x.data(), y.data(), z.data(), c4.data(), b, e, q[0], q[1], q[2], qc, out.data(), 0),
+           filter_reference(x, y, z, c4, b, e, q, qc, false, 0));
+      same(filter_range<false, true>(x.data(), y.data(), z.data(), cut.data(), b, e, q[0], q[1], q[2], qc, out.data(), 0),
+           filter_reference(x, y, z, cut, b, e, q, qc, false, 1));
+      same(filter_range_const(x.data(), y.data(), z.data(), b, e, q[0], q[1], q[2], qc, out.data(), 0),
+           filter_reference(x, y, z, c4, b, e, q, qc, false, 2));
+    }
+  // the masks a filter records over a sequence of ranges rebuild its list exactly (the momentum
+  // pass replays what the continuity pass recorded)
+  for (int start = 0; start < 200; start += 23) {
+    std::vector<std::uint8_t> masks(n);
+    std::vector<std::int32_t> direct(n + 64), replayed(n + 64);
+    MaskWriter wr{masks.data()};
+    int nd = 0, blocks = 0;
+    const int bounds[] = {start, start + 3, start + 11, start + 11, start + 27, start + 35, start + 36, start + 60};
+    for (int r = 0; r + 1 < 8; ++r) {
+      nd = filter_range(x.data(), y.data(), z.data(), c4.data(), bounds[r], bounds[r + 1], q[0], q[1], q[2], qc,
+                        direct.data(), nd, wr);
+      blocks += mask_blocks(bounds[r], bounds[r + 1]);
+    }
+    assert_int_equal(wr.p - masks.data(), blocks);
+    const std::uint8_t* rd = masks.data();
+    int nr = 0;
+    for (int r = 0; r + 1 < 8; ++r) nr = replay_range(rd, bounds[r], bounds[r + 1], replayed.data(), nr);
+    assert_int_equal(rd - masks.data(), blocks);
+    assert_int_equal(nr, nd);
+    for (int t = 0; t < nd; ++t) assert_int_equal(replayed[t], direct[t]);
+    assert_true(nd > 0);
+  }
+  // appending after earlier entries
+  const int first = filter_range_const(x.data(), y.data(), z.data(), 0, 11, q[0], q[1], q[2], qc, out.data(), 0);
+  const int both = filter_range_const(x.data(), y.data(), z.data(), 11, 30, q[0], q[1], q[2], qc, out.data(), first);
+  const auto ref = filter_reference(x, y, z, c4, 0, 30, q, qc, false, 2);
+  assert_int_equal(both, static_cast<int>(ref.size()));
+  for (int t = 0; t < both; ++t) assert_int_equal(out[t], ref[t]);
+  assert_true(checked > 1000 && kept > 1000);  // the cases hold kept and dropped candidates
+}
+
 static void test_short_periodic_length_rejected(void**) {
   Box box;
   box.hi = Vec3(1, 0.1, 1);
@@ -86,6 +172,7 @@ int main() {
       cmocka_unit_test(test_open_box),
       cmocka_unit_test(test_periodic_xy),
       cmocka_unit_test(test_periodic_all),
+      cmocka_unit_test(test_filters_against_definition),
       cmocka_unit_test(test_short_periodic_length_rejected),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
