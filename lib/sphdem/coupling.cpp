@@ -152,7 +152,7 @@ void interp_loop(Solver& S, int nt) {
   const double *__restrict X = p.x.data(), *__restrict Y = p.y.data(), *__restrict Z = p.z.data();
   const double *__restrict VX = p.vx.data(), *__restrict VY = p.vy.data(), *__restrict VZ = p.vz.data();
   const double *__restrict M = p.m.data(), *__restrict IRHO = p.irho.data(), *__restrict IH = p.ih.data();
-  const double *__restrict EPS = p.eps.data(), *__restrict FM = p.fmask.data(), *__restrict PP = p.P.data();
+  const double *__restrict EPS = p.eps.data(), *__restrict FC = p.fcut.data(), *__restrict PP = p.P.data();
   const double *__restrict AX = p.apx.data(), *__restrict AY = p.apy.data(), *__restrict AZ = p.apz.data();
 #pragma omp parallel num_threads(nt)
   {
@@ -180,7 +180,7 @@ void interp_loop(Solver& S, int nt) {
         const std::int32_t k = idx[q];
         const double dx = xj0 - X[k], dy = xj1 - Y[k], dz = xj2 - Z[k];
         const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-        const double W = K::W_ih(r, IH[k]) * FM[k];  // walls are not fluid
+        const double W = FC[k] > 0.0 ? K::W_ih(r, IH[k]) : 0.0;  // walls are not fluid
         const double VW = M[k] * IRHO[k] * W;
         sV += VW;
         sux += VW * VX[k];
@@ -203,7 +203,7 @@ void interp_loop(Solver& S, int nt) {
           const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
           const double Vb = M[k] * IRHO[k];
           const double ihc = HC ? ihc0 : IH[k];
-          sS += Vb * K::W_ih(r, ihc) * FM[k];
+          sS += FC[k] > 0.0 ? Vb * K::W_ih(r, ihc) : 0.0;
           // the exact reaction of the fluid's P grad(eps)/rho term: V_j sum_b m_b P_b/rho_b F_bj (x_b - x_j)
           // walls included: their (Adami) pressure continues the field, so a grain near a wall feels
           // no truncated kernel; the wall takes its share of the reaction
@@ -221,7 +221,7 @@ void interp_loop(Solver& S, int nt) {
           const std::int32_t k = idx[q];
           const double dx = xj0 - X[k], dy = xj1 - Y[k], dz = xj2 - Z[k];
           const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-          const double fv = M[k] * IRHO[k] * K::F_ih(r, IH[k]) * FM[k];
+          const double fv = FC[k] > 0.0 ? M[k] * IRHO[k] * K::F_ih(r, IH[k]) : 0.0;
           cx += fv * (dy * VZ[k] - dz * VY[k]);
           cy += fv * (dz * VX[k] - dx * VZ[k]);
           cz += fv * (dx * VY[k] - dy * VX[k]);

@@ -221,8 +221,9 @@ class Solver {
  public:
   // Neighbour structures (internal, public for the module implementations).
   struct FluidPacked {
-    std::vector<double> x, y, z, vx, vy, vz, m, rho, h, ih, hh4, irho, P, pterm, iomega, fmask, eps;
-    std::vector<double> fcut;  // +inf for fluid slots, -1 for walls: the wall stages' filter (min cut-off)
+    std::vector<double> x, y, z, vx, vy, vz, m, rho, h, ih, hh4, irho, P, pterm, iomega, eps;
+    // +inf for fluid slots, -1 for walls: the wall stages' filter (min cut-off), the coupling's mask
+    std::vector<double> fcut;
     std::vector<double> apx, apy, apz;  // pressure + viscous acceleration (coupling)
     std::vector<std::int32_t> src;  // owned index or -1 - wall index
     std::vector<std::int32_t> owned_slot;  // packed slot of each owned particle
@@ -235,11 +236,11 @@ class Solver {
     CellGrid grid;
     double hmax = 0;
     // The filters' masks (filter.hpp, MaskWriter) of each owned particle's gather, recorded by the
-    // continuity pass and replayed by the momentum pass, and of each wall slot's (wall_slots[q]),
-    // recorded by the velocity pass and replayed by the pressure pass: per-thread buffers, and
-    // where each particle's masks start, (position << 8) | thread. Valid while *_epoch equals
-    // epoch, which each pack advances.
-    std::vector<std::vector<std::uint8_t>> cmask, wmask;
+    // continuity pass and replayed by the momentum pass, from byte cmask_at[a]; of each wall slot's
+    // (wall_slots[q]), recorded by the velocity pass and replayed by the pressure pass, from
+    // wmask_at[q]. The pack sizes them exactly (the counts of the cell ranges each query visits).
+    // Valid while *_epoch equals epoch, which each pack advances.
+    std::vector<std::uint8_t> cmask, wmask;
     std::vector<std::int64_t> cmask_at, wmask_at;
     std::uint64_t epoch = 0, cmask_epoch = 0, wmask_epoch = 0;
   } fp_;

@@ -106,7 +106,7 @@ void Solver::stage_fluid_pack() {
   auto rs = [nc](std::vector<double>& v) { v.resize(nc); };
   rs(p.x); rs(p.y); rs(p.z); rs(p.vx); rs(p.vy); rs(p.vz); rs(p.m); rs(p.rho); rs(p.h); rs(p.P);
   rs(p.ih); rs(p.hh4); rs(p.irho);
-  rs(p.pterm); rs(p.iomega); rs(p.fmask); rs(p.fcut);
+  rs(p.pterm); rs(p.iomega); rs(p.fcut);
   const bool has_eps = !fl_.eps.empty();
   if (has_eps) rs(p.eps);
   p.src.resize(nc);
@@ -134,7 +134,6 @@ void Solver::stage_fluid_pack() {
       p.rho[s] = fl_.rho[i] + dt_pending_ * fl_.drho[i];  // estimate, for Omega
       p.h[s] = fl_.h[i];
       p.P[s] = 0.0;
-      p.fmask[s] = 1.0;
       p.fcut[s] = std::numeric_limits<double>::infinity();
       if (has_eps) p.eps[s] = fl_.eps[i];
       if (static_cast<std::size_t>(c) < nf) p.owned_slot[i] = static_cast<std::int32_t>(s);
@@ -146,7 +145,6 @@ void Solver::stage_fluid_pack() {
       p.h[s] = wl_.h[w];
       p.P[s] = 0.0;
       p.iomega[s] = 1.0;
-      p.fmask[s] = 0.0;
       p.fcut[s] = -1.0;
       if (has_eps) p.eps[s] = 1.0;
     }
@@ -190,9 +188,26 @@ void Solver::stage_fluid_pack() {
   p.wall_slots.clear();
   for (std::size_t s = 0; s < nc; ++s)
     if (p.wall_active[s]) p.wall_slots.push_back(static_cast<std::int32_t>(s));
+  // room for the filters' masks of each query of the two recorded passes: the blocks of the cell
+  // ranges it visits, then offsets (exact sizes: the buffers are a part of the peak memory)
   ++p.epoch;  // the masks recorded before this pack do not describe its slots
-  p.cmask_at.resize(nf);
-  p.wmask_at.resize(p.wall_slots.size());
+  auto mask_offsets = [&](std::int64_t count, auto slot_of, std::vector<std::int64_t>& at, std::vector<std::uint8_t>& buf) {
+    at.resize(static_cast<std::size_t>(count) + 1);
+#pragma omp parallel for schedule(static) num_threads(threads_for(count, nt))
+    for (std::int64_t q = 0; q < count; ++q) {
+      const std::int32_t s = slot_of(q);
+      std::int64_t blocks = 0;
+      p.grid.for_ranges(Vec3(p.x[s], p.y[s], p.z[s]), [&](std::int32_t b, std::int32_t e) { blocks += mask_blocks(b, e); });
+      at[q + 1] = blocks;
+    }
+    at[0] = 0;
+    for (std::int64_t q = 0; q < count; ++q) at[q + 1] += at[q];
+    const std::size_t total = static_cast<std::size_t>(at[count]);
+    if (buf.capacity() < total) buf.reserve(total + total / 16);  // not doubled
+    buf.resize(total);
+  };
+  mask_offsets(static_cast<std::int64_t>(nf), [&](std::int64_t a) { return p.owned_slot[a]; }, p.cmask_at, p.cmask);
+  mask_offsets(static_cast<std::int64_t>(p.wall_slots.size()), [&](std::int64_t q) { return p.wall_slots[q]; }, p.wmask_at, p.wmask);
 }
 
 // Adami, Hu & Adams (2012) generalized wall boundary: wall pressure from the surrounding fluid
@@ -202,32 +217,25 @@ void Solver::stage_fluid_pack() {
 // the momentum pass (pressure, and velocity from the predicted fluid velocity).
 namespace {
 // The candidates of query point (x, y, z) kept by filter (a filter_range call with a MaskWriter
-// appended), written to nb.idx, returning their count; the masks go to thread tid's buffer buf,
-// and where they start to at.
+// appended), written to nb.idx, returning their count; the masks go to dst (sized by the pack).
 template <class Filter>
 inline int gather_recorded(const CellGrid& grid, double x, double y, double z, NeighbourScratch& nb,
-                           std::vector<std::uint8_t>& buf, std::int64_t& pos, int tid, std::int64_t& at,
-                           Filter&& filter) {
+                           std::uint8_t* dst, Filter&& filter) {
   int cnt = 0;
-  at = (pos << 8) | tid;
+  MaskWriter wr{dst};
   grid.for_ranges(Vec3(x, y, z), [&](std::int32_t b, std::int32_t e) {
     nb.ensure(cnt + (e - b));
-    const std::int64_t need = pos + mask_blocks(b, e);
-    if (static_cast<std::int64_t>(buf.size()) < need) buf.resize(static_cast<std::size_t>(need + need / 4 + 4096));
-    MaskWriter wr{buf.data() + pos};
     cnt = filter(b, e, nb.idx.data(), cnt, wr);
-    pos = wr.p - buf.data();
   });
   return cnt;
 }
-// The same list again, from the masks recorded at 'at'.
+// The same list again, from the masks recorded at src.
 inline int gather_replayed(const CellGrid& grid, double x, double y, double z, NeighbourScratch& nb,
-                           const std::vector<std::vector<std::uint8_t>>& bufs, std::int64_t at) {
+                           const std::uint8_t* src) {
   int cnt = 0;
-  const std::uint8_t* rd = bufs[static_cast<std::size_t>(at & 255)].data() + (at >> 8);
   grid.for_ranges(Vec3(x, y, z), [&](std::int32_t b, std::int32_t e) {
     nb.ensure(cnt + (e - b));
-    cnt = replay_range(rd, b, e, nb.idx.data(), cnt);
+    cnt = replay_range(src, b, e, nb.idx.data(), cnt);
   });
   return cnt;
 }
@@ -240,13 +248,9 @@ void wall_loop(Solver& S, const Model& mdl, WallSet& wl, std::size_t nprimary, b
   const Vec3 g = mdl.g;
   // the pressure pass replays the candidates the velocity pass kept (same positions and h)
   const bool replay = with_pressure && p.wmask_epoch == p.epoch;
-  if (p.wmask.size() < static_cast<std::size_t>(nt)) p.wmask.resize(nt);
 #pragma omp parallel num_threads(nt)
   {
-    const int tid = omp_thread();
-    NeighbourScratch& nb = S.scratch(tid);
-    std::vector<std::uint8_t>& buf = p.wmask[tid];
-    std::int64_t pos = 0;
+    NeighbourScratch& nb = S.scratch(omp_thread());
 #pragma omp for schedule(dynamic, 64)
     for (std::int64_t q = 0; q < nws; ++q) {
       const std::int32_t s = p.wall_slots[q];
@@ -254,10 +258,10 @@ void wall_loop(Solver& S, const Model& mdl, WallSet& wl, std::size_t nprimary, b
       const double xw = p.x[s], yw = p.y[s], zw = p.z[s], ihw = p.ih[s], hw4 = p.hh4[s];
       int cnt;
       if (replay) {
-        cnt = gather_replayed(p.grid, xw, yw, zw, nb, p.wmask, p.wmask_at[q]);
+        cnt = gather_replayed(p.grid, xw, yw, zw, nb, p.wmask.data() + p.wmask_at[q]);
       } else {
         // fluid candidates within the wall particle's own support 2 h_w (its kernel is the one used)
-        cnt = gather_recorded(p.grid, xw, yw, zw, nb, buf, pos, tid, p.wmask_at[q],
+        cnt = gather_recorded(p.grid, xw, yw, zw, nb, p.wmask.data() + p.wmask_at[q],
                               [&](std::int32_t b, std::int32_t e, std::int32_t* out, int n, MaskWriter& wr) {
                                 return filter_range<false, true>(p.x.data(), p.y.data(), p.z.data(), p.fcut.data(), b, e,
                                                                  xw, yw, zw, hw4, out, n, wr);
@@ -317,7 +321,7 @@ void wall_loop(Solver& S, const Model& mdl, WallSet& wl, std::size_t nprimary, b
       }
     }
   }
-  if (!replay && nt <= 256) p.wmask_epoch = p.epoch;
+  if (!replay) p.wmask_epoch = p.epoch;
 }
 }  // namespace
 
@@ -342,19 +346,15 @@ void continuity_loop(Solver& S, const int nt, const double dt) {
   auto& p = S.fp_;
   FluidSet& fl = S.fluid_mut();
   const std::int64_t n = static_cast<std::int64_t>(fl.size());
-  if (p.cmask.size() < static_cast<std::size_t>(nt)) p.cmask.resize(nt);
 #pragma omp parallel num_threads(nt)
   {
-    const int tid = omp_thread();
-    NeighbourScratch& nb = S.scratch(tid);
-    std::vector<std::uint8_t>& buf = p.cmask[tid];
-    std::int64_t pos = 0;
+    NeighbourScratch& nb = S.scratch(omp_thread());
 #pragma omp for schedule(dynamic, 64)
     for (std::int64_t a = 0; a < n; ++a) {
       const std::int32_t ka = p.owned_slot[a];
       const double xa = p.x[ka], ya = p.y[ka], za = p.z[ka], iha = p.ih[ka], ha4 = p.hh4[ka];
       const double vxa = p.vx[ka], vya = p.vy[ka], vza = p.vz[ka];
-      const int cnt = gather_recorded(p.grid, xa, ya, za, nb, buf, pos, tid, p.cmask_at[a],
+      const int cnt = gather_recorded(p.grid, xa, ya, za, nb, p.cmask.data() + p.cmask_at[a],
                                       [&](std::int32_t b, std::int32_t e, std::int32_t* out, int n, MaskWriter& wr) {
                                         return filter_range(p.x.data(), p.y.data(), p.z.data(), p.hh4.data(), b, e, xa,
                                                             ya, za, ha4, out, n, wr);
@@ -381,7 +381,7 @@ void continuity_loop(Solver& S, const int nt, const double dt) {
       fl.rho[a] += dt * fl.drho[a];
     }
   }
-  if (nt <= 256) p.cmask_epoch = p.epoch;
+  p.cmask_epoch = p.epoch;
 }
 }  // namespace
 
@@ -422,7 +422,7 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum) {
       const double rhoa = p.rho[ka], irhoa = p.irho[ka], pa = p.pterm[ka], ioa = p.iomega[ka];
       int cnt = 0;
       if (replay) {
-        cnt = gather_replayed(p.grid, xa, ya, za, nb, p.cmask, p.cmask_at[a]);
+        cnt = gather_replayed(p.grid, xa, ya, za, nb, p.cmask.data() + p.cmask_at[a]);
       } else {
         p.grid.for_ranges(Vec3(xa, ya, za), [&](std::int32_t b, std::int32_t e) {
           nb.ensure(cnt + (e - b));
