@@ -16,6 +16,23 @@
 
 namespace sphdem {
 
+namespace detail {
+// the pair cut-off of a block: max(ha4, hh4[k]), or the min (MinCut)
+#ifdef __AVX512F__
+template <bool MinCut>
+inline __m512d cut(__m512d a, __m512d b) {
+  if constexpr (MinCut) return _mm512_min_pd(a, b);
+  else return _mm512_max_pd(a, b);
+}
+#elif defined(__AVX2__) && defined(__FMA__)
+template <bool MinCut>
+inline __m256d cut(__m256d a, __m256d b) {
+  if constexpr (MinCut) return _mm256_min_pd(a, b);
+  else return _mm256_max_pd(a, b);
+}
+#endif
+}  // namespace detail
+
 #if !defined(__AVX512F__) && defined(__AVX2__) && defined(__FMA__)
 namespace detail {
 // AVX2 has no compress instruction: for each 8-bit mask of kept candidates, the permutation that
@@ -124,7 +141,7 @@ inline int filter_range(const double* __restrict x, const double* __restrict y, 
     const __m512d dy = _mm512_sub_pd(vya, _mm512_loadu_pd(y + k));
     const __m512d dz = _mm512_sub_pd(vza, _mm512_loadu_pd(z + k));
     const __m512d r2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
-    const __m512d c = (MinCut ? _mm512_min_pd : _mm512_max_pd)(vh, _mm512_loadu_pd(hh4 + k));
+    const __m512d c = detail::cut<MinCut>(vh, _mm512_loadu_pd(hh4 + k));
     const __mmask8 m = ExcludeZero ? (_mm512_cmp_pd_mask(r2, c, _CMP_LT_OQ) & _mm512_cmp_pd_mask(r2, zero, _CMP_GT_OQ))
                                    : _mm512_cmp_pd_mask(r2, c, _CMP_LT_OQ);
     rec(static_cast<unsigned>(m));
@@ -140,7 +157,7 @@ inline int filter_range(const double* __restrict x, const double* __restrict y, 
     const __m512d dy = _mm512_sub_pd(vya, _mm512_maskz_loadu_pd(lm, y + k));
     const __m512d dz = _mm512_sub_pd(vza, _mm512_maskz_loadu_pd(lm, z + k));
     const __m512d r2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
-    const __m512d c = (MinCut ? _mm512_min_pd : _mm512_max_pd)(vh, _mm512_maskz_loadu_pd(lm, hh4 + k));
+    const __m512d c = detail::cut<MinCut>(vh, _mm512_maskz_loadu_pd(lm, hh4 + k));
     const __mmask8 m = ExcludeZero ? (_mm512_mask_cmp_pd_mask(lm, r2, c, _CMP_LT_OQ) & _mm512_cmp_pd_mask(r2, zero, _CMP_GT_OQ))
                                    : _mm512_mask_cmp_pd_mask(lm, r2, c, _CMP_LT_OQ);
     rec(static_cast<unsigned>(m));
@@ -156,8 +173,8 @@ inline int filter_range(const double* __restrict x, const double* __restrict y, 
   for (; k + 8 <= e; k += 8) {
     const __m256d r2a = detail::r2_4(vxa, vya, vza, x + k, y + k, z + k);
     const __m256d r2b = detail::r2_4(vxa, vya, vza, x + k + 4, y + k + 4, z + k + 4);
-    const __m256d ca = (MinCut ? _mm256_min_pd : _mm256_max_pd)(vh, _mm256_loadu_pd(hh4 + k));
-    const __m256d cb = (MinCut ? _mm256_min_pd : _mm256_max_pd)(vh, _mm256_loadu_pd(hh4 + k + 4));
+    const __m256d ca = detail::cut<MinCut>(vh, _mm256_loadu_pd(hh4 + k));
+    const __m256d cb = detail::cut<MinCut>(vh, _mm256_loadu_pd(hh4 + k + 4));
     __m256d ka = _mm256_cmp_pd(r2a, ca, _CMP_LT_OQ), kb = _mm256_cmp_pd(r2b, cb, _CMP_LT_OQ);
     if (ExcludeZero) {
       ka = _mm256_and_pd(ka, _mm256_cmp_pd(r2a, zero, _CMP_GT_OQ));
@@ -173,8 +190,8 @@ inline int filter_range(const double* __restrict x, const double* __restrict y, 
     const __m256i la = detail::lanes(rem, 0), lb = detail::lanes(rem, 4);
     const __m256d r2a = detail::r2_4m(vxa, vya, vza, x + k, y + k, z + k, la);
     const __m256d r2b = detail::r2_4m(vxa, vya, vza, x + k + 4, y + k + 4, z + k + 4, lb);
-    const __m256d ca = (MinCut ? _mm256_min_pd : _mm256_max_pd)(vh, _mm256_maskload_pd(hh4 + k, la));
-    const __m256d cb = (MinCut ? _mm256_min_pd : _mm256_max_pd)(vh, _mm256_maskload_pd(hh4 + k + 4, lb));
+    const __m256d ca = detail::cut<MinCut>(vh, _mm256_maskload_pd(hh4 + k, la));
+    const __m256d cb = detail::cut<MinCut>(vh, _mm256_maskload_pd(hh4 + k + 4, lb));
     __m256d ka = _mm256_cmp_pd(r2a, ca, _CMP_LT_OQ), kb = _mm256_cmp_pd(r2b, cb, _CMP_LT_OQ);
     if (ExcludeZero) {
       ka = _mm256_and_pd(ka, _mm256_cmp_pd(r2a, zero, _CMP_GT_OQ));
