@@ -121,7 +121,8 @@ inline int replay_range(const std::uint8_t*& rd, std::int32_t b, std::int32_t e,
   return n;
 }
 
-// Appends to out (which must have room for e - b more entries) and returns the new count.
+// Appends to out (which must have room for e - b + 8 more entries: blocks are stored 8 wide) and
+// returns the new count.
 // ExcludeZero drops candidates at distance 0 (the particle itself in a gather over its own set).
 // MinCut: the cut-off is min(ha4, hh4[k]) instead of the max, so that an array holding +inf for the
 // candidates wanted and -1 for the others filters by the query's own support and by kind at once.
