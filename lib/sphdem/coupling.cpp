@@ -421,7 +421,7 @@ void Solver::stage_body_forces() {
       if (contacts) f += gr_.f_contact[j];
       if (ext) f += gr_.f_ext[j];
       gr_.a[j] = f / gr_.m[j] + g;
-      if (rot) gr_.alpha[j] = gr_.torque[j] / (0.1 * gr_.m[j] * gr_.d[j] * gr_.d[j]);
+      if (rot) gr_.alpha[j] = gr_.torque[j] / sphere_inertia(gr_.m[j], gr_.d[j]);
     }
     if (mdl_.rigid && n > 0) {
       // rigid block: every grain moves with the mean acceleration (total force / total mass)

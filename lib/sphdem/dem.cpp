@@ -51,10 +51,7 @@ void Solver::pack_grains(GrainPacked& g, double range, bool natural) {
 #pragma omp parallel for schedule(static) num_threads(threads_for(nci, nt))
     for (std::int64_t s = 0; s < nci; ++s) {
       const std::int32_t i = g.cand[s].src;
-      GrainPacked::Slot& q = g.cs[s];
-      q.r = 0.5 * gr_.d[i];
-      q.m = gr_.m[i];
-      q.I = 0.1 * gr_.m[i] * gr_.d[i] * gr_.d[i];
+      g.cs[s].set_grain(gr_.d[i], gr_.m[i]);
       g.src[s] = i;  // (owned grain i is slot i: no owned_slot)
       const Vec3& p = g.pos[g.order[s]];
       g.bx[s] = p[0];
@@ -167,7 +164,7 @@ void Solver::update_contact_pack(double dmax) {
     opid.resize(cl.slot.size());
     const std::int64_t ne = static_cast<std::int64_t>(cl.slot.size());
 #pragma omp parallel for schedule(static) num_threads(threads_for(ne, nt))
-    for (std::int64_t c = 0; c < ne; ++c) opid[c] = cl.key[cl.slot[c]] / 27;
+    for (std::int64_t c = 0; c < ne; ++c) opid[c] = ContactList::key_id(cl.key[cl.slot[c]]);
     ospr.swap(cl.spr);
     oson.swap(cl.son);
   }
@@ -190,7 +187,7 @@ void Solver::update_contact_pack(double dmax) {
 #pragma omp parallel for schedule(static) num_threads(threads_for(nc, nt))
     for (std::int64_t s = 0; s < nc; ++s) {
       const PackSource& c = g.cand[s];
-      cl.key[s] = static_cast<std::int64_t>(gr_.id[c.src]) * 27 + (c.shift[0] + 1) * 9 + (c.shift[1] + 1) * 3 + (c.shift[2] + 1);
+      cl.key[s] = ContactList::make_key(gr_.id[c.src], ContactList::image_code(c.shift));
     }
   }
   const std::int64_t* __restrict KEY = cl.key.data();
@@ -262,7 +259,7 @@ void Solver::update_contact_pack(double dmax) {
               [KEY](std::int32_t a, std::int32_t b) { return KEY[a] < KEY[b]; });
     if (!carry || ostart[i] == ostart[i + 1]) continue;
     for (std::int32_t c = cl.start[i]; c < cl.start[i + 1]; ++c) {
-      const Index pid = KEY[cl.slot[c]] / 27;
+      const Index pid = ContactList::key_id(KEY[cl.slot[c]]);
       for (std::int32_t o = ostart[i]; o < ostart[i + 1]; ++o)
         if (oson[o] && opid[o] == pid) {
           cl.spr[c] = ospr[o];
@@ -294,10 +291,9 @@ void Solver::build_incoming() {
   std::vector<std::pair<std::int64_t, std::int32_t>>& ent = cl.in_sort;
   ent.resize(ne);
   for (std::int64_t i = 0; i < n; ++i) {
-    const std::int64_t kown = static_cast<std::int64_t>(gr_.id[i]) * 27;
     for (std::int32_t c = cl.start[i]; c < cl.start[i + 1]; ++c) {
       const std::int32_t s = cl.slot[c];
-      ent[pos[g.src[s]]++] = {kown + cl.key[s] % 27, c};
+      ent[pos[g.src[s]]++] = {ContactList::make_key(gr_.id[i], ContactList::key_image(cl.key[s])), c};
     }
   }
   cl.in_entry.resize(ne);
@@ -342,12 +338,7 @@ void Solver::remap_contact_list(const std::vector<std::int32_t>& order) {
   for (std::size_t c = n; c < g.cand.size(); ++c) g.cand[c].src = inv[g.cand[c].src];
   for (std::size_t s = 0; s < g.src.size(); ++s) g.src[s] = s < n ? static_cast<std::int32_t>(s) : inv[g.src[s]];
   // the owned slots' constant part from the permuted grains (the rest is filled every step)
-  for (std::size_t i = 0; i < n; ++i) {
-    GrainPacked::Slot& q = g.cs[i];
-    q.r = 0.5 * gr_.d[i];
-    q.m = gr_.m[i];
-    q.I = 0.1 * gr_.m[i] * gr_.d[i] * gr_.d[i];
-  }
+  for (std::size_t i = 0; i < n; ++i) g.cs[i].set_grain(gr_.d[i], gr_.m[i]);
   {
     std::vector<Index>& tmp = cl.old_pid;
     tmp.assign(cl.key.begin(), cl.key.begin() + ni);
@@ -421,7 +412,7 @@ void Solver::springs_from_hist() {
       std::vector<ContactHistory>& h = gr_.hist[i];
       if (h.empty()) continue;
       for (std::int32_t c = cl.start[i]; c < cl.start[i + 1]; ++c) {
-        const Index partner = cl.key[cl.slot[c]] / 27;
+        const Index partner = ContactList::key_id(cl.key[cl.slot[c]]);
         for (const ContactHistory& e : h)
           if (e.partner == partner) {
             cl.spr[c] = e.xi;
@@ -451,7 +442,7 @@ void Solver::each_hot_spring(std::int64_t i, F&& f) const {
   const ContactList& cl = cl_;
   const std::size_t np = mdl_.planes.size();
   for (std::int32_t c = cl.start[i]; c < cl.start[i + 1]; ++c)
-    if (cl.son[c]) f(ContactHistory{cl.key[cl.slot[c]] / 27, cl.spr[c]});
+    if (cl.son[c]) f(ContactHistory{ContactList::key_id(cl.key[cl.slot[c]]), cl.spr[c]});
   for (std::size_t q = 0; q < np; ++q)
     if (cl.pon[i * np + q]) f(ContactHistory{-1 - static_cast<Index>(q), cl.pspr[i * np + q]});
 }
@@ -823,7 +814,7 @@ void Solver::dem_substeps(double dt) {
       gr_.a[j] = a_hold_[j] + gr_.f_contact[j] / gr_.m[j];
       gr_.v[j] += hs * gr_.a[j];
       if (rot) {
-        gr_.alpha[j] = gr_.torque[j] / (0.1 * gr_.m[j] * gr_.d[j] * gr_.d[j]);
+        gr_.alpha[j] = gr_.torque[j] / sphere_inertia(gr_.m[j], gr_.d[j]);
         gr_.w[j] += hs * gr_.alpha[j];
       }
     }

@@ -974,28 +974,36 @@ void Solver::restore_backup() {
 
 // ---------------------------------------------------------------------------------------------
 // Blow-up guard: NaN/inf, density out of range, particles leaving the domain, dt collapse.
+namespace {
+// The lowest index i < n for which bad(i) holds (n if none), found by all threads.
+template <class Pred>
+std::int64_t first_where(std::int64_t n, int nt, Pred&& bad) {
+  std::int64_t first = n;
+#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt)) reduction(min : first)
+  for (std::int64_t i = 0; i < n; ++i)
+    if (i < first && bad(i)) first = i;
+  return first;
+}
+}  // namespace
+
 void Solver::check_state() {
   ScopedTimer tm(prof_["guard"]);
   const std::size_t nf = fl_.size();
   std::int64_t bad = -1;
   int why = 0;
   {
-    // the first particle (lowest index) that fails, found by all threads
+    // the first particle (lowest index) that fails
     const std::int64_t n = static_cast<std::int64_t>(nf);
-    const int nt = threads_for(n, resolve_threads(mdl_.threads));
-    std::int64_t first = n;
     const bool has_eps = !fl_.eps.empty();
     auto finite = [&](std::int64_t i) {
       return fl_.x[i].allFinite() && fl_.v[i].allFinite() && fl_.a[i].allFinite() && std::isfinite(fl_.rho[i]) &&
              std::isfinite(fl_.drho[i]);
     };
-#pragma omp parallel for schedule(static) num_threads(nt) reduction(min : first)
-    for (std::int64_t i = 0; i < n; ++i) {
+    const std::int64_t first = first_where(n, resolve_threads(mdl_.threads), [&](std::int64_t i) {
       const double e = has_eps ? fl_.eps[i] : 1.0;
       const double r = fl_.rho[i] / (e * mdl_.rho0);
-      const bool ok = finite(i) && r >= mdl_.rho_ratio_min && r <= mdl_.rho_ratio_max;
-      if (!ok && i < first) first = i;
-    }
+      return !(finite(i) && r >= mdl_.rho_ratio_min && r <= mdl_.rho_ratio_max);
+    });
     if (first < n) {
       bad = first;
       why = finite(first) ? 2 : 1;
@@ -1015,16 +1023,13 @@ void Solver::check_state() {
     o << "; " << diagnose_fluid(i);
     throw NumericError(o.str());
   }
-  // the grains: the first (lowest index) with a non-finite state, found by all threads
-  std::int64_t first_bad = static_cast<std::int64_t>(gr_.size());
+  // the grains: the first (lowest index) with a non-finite state
   {
-    const std::int64_t ng = first_bad;
-#pragma omp parallel for schedule(static) num_threads(threads_for(ng, resolve_threads(mdl_.threads))) reduction(min : first_bad)
-    for (std::int64_t j = 0; j < ng; ++j)
-      if (!(gr_.x[j].allFinite() && gr_.v[j].allFinite() && gr_.a[j].allFinite()) && j < first_bad) first_bad = j;
-  }
-  for (std::size_t j = static_cast<std::size_t>(first_bad); j < gr_.size(); ++j) {
-    if (!gr_.x[j].allFinite() || !gr_.v[j].allFinite() || !gr_.a[j].allFinite()) {
+    const std::int64_t ng = static_cast<std::int64_t>(gr_.size());
+    const std::int64_t j = first_where(ng, resolve_threads(mdl_.threads), [&](std::int64_t k) {
+      return !(gr_.x[k].allFinite() && gr_.v[k].allFinite() && gr_.a[k].allFinite());
+    });
+    if (j < ng) {
       std::ostringstream o;
       o << "t = " << t_ << ", step " << nstep_ << ": grain id " << gr_.id[j] << " at (" << gr_.x[j].transpose()
         << ") has a non-finite state; last forces: contact (" << gr_.f_contact[j].transpose() << ") N, fluid ("
@@ -1040,12 +1045,8 @@ void Solver::check_state() {
   };
   // the first particle outside, found by all threads; the (rare) rest from there on one
   auto first_outside = [&](const std::vector<Vec3>& x) {
-    const std::int64_t n = static_cast<std::int64_t>(x.size());
-    std::int64_t first = n;
-#pragma omp parallel for schedule(static) num_threads(threads_for(n, resolve_threads(mdl_.threads))) reduction(min : first)
-    for (std::int64_t i = 0; i < n; ++i)
-      if (outside(x[i]) && i < first) first = i;
-    return static_cast<std::size_t>(first);
+    return static_cast<std::size_t>(first_where(static_cast<std::int64_t>(x.size()), resolve_threads(mdl_.threads),
+                                                [&](std::int64_t i) { return outside(x[i]); }));
   };
   std::vector<Index> lost_f, lost_g;
   for (std::size_t i = first_outside(fl_.x); i < nf; ++i)

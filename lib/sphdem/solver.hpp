@@ -267,6 +267,12 @@ class Solver {
       double wx, wy, wz, I;  // angular velocity, moment of inertia 0.1 m d^2 (rotation)
       double ux, uy, uz;     // mid-step velocity (the tangential slip; friction)
       double pad;
+      // the part that changes only with the grain itself (not each step)
+      void set_grain(double d, double mass) {
+        r = 0.5 * d;
+        m = mass;
+        I = sphere_inertia(mass, d);
+      }
     };
     std::vector<Slot> cs;
   };
@@ -287,6 +293,10 @@ class Solver {
     std::vector<std::int32_t> start, slot;
     std::vector<std::int32_t> in_start, in_entry;
     std::vector<std::int64_t> key;  // per packed slot: partner id * 27 + image code
+    static std::int64_t make_key(Index id, int image) { return static_cast<std::int64_t>(id) * 27 + image; }
+    static int image_code(const std::int8_t shift[3]) { return (shift[0] + 1) * 9 + (shift[1] + 1) * 3 + (shift[2] + 1); }
+    static Index key_id(std::int64_t k) { return static_cast<Index>(k / 27); }
+    static int key_image(std::int64_t k) { return static_cast<int>(k % 27); }
     std::vector<Vec3> pf, ptj;
     std::vector<Vec3> spr, pspr;         // springs per entry, per grain and plane (friction)
     std::vector<std::uint8_t> son, pon;  // whether that contact holds a spring

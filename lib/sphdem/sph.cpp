@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "coupling.hpp"
+#include "error.hpp"
 #include "parallel.hpp"
 #include "filter.hpp"
 #include "solver.hpp"
@@ -246,8 +247,11 @@ void wall_loop(Solver& S, const Model& mdl, WallSet& wl, std::size_t nprimary, b
   const std::int64_t nws = static_cast<std::int64_t>(p.wall_slots.size());
   const double B = mdl.B, rho0 = mdl.rho0, igam = 1.0 / mdl.gamma;
   const Vec3 g = mdl.g;
-  // the pressure pass replays the candidates the velocity pass kept (same positions and h)
-  const bool replay = with_pressure && p.wmask_epoch == p.epoch;
+  // the pressure pass replays the candidates the velocity pass of this step kept (same positions
+  // and h): the stages run in that order after each pack
+  const bool replay = with_pressure;
+  if (replay && p.wmask_epoch != p.epoch)
+    throw Error(Status::SPHDEM_ERR_INTERNAL, "wall pressure stage without the wall velocity stage's neighbour masks");
 #pragma omp parallel num_threads(nt)
   {
     NeighbourScratch& nb = S.scratch(omp_thread());
@@ -321,7 +325,7 @@ void wall_loop(Solver& S, const Model& mdl, WallSet& wl, std::size_t nprimary, b
       }
     }
   }
-  if (!replay) p.wmask_epoch = p.epoch;
+  if (!replay) p.wmask_epoch = p.epoch;  // (this pack's masks recorded)
 }
 }  // namespace
 
@@ -408,8 +412,10 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum) {
   FluidSet& fl = S.fluid_mut();
   const std::int64_t n = static_cast<std::int64_t>(fl.size());
   const bool keep_pv = !fl.a_pv.empty(), geps = !fl.grad_eps.empty();
-  // the continuity pass of this step tested the same candidates (same positions and h): replay
-  const bool replay = p.cmask_epoch == p.epoch;
+  // the continuity pass of this step tested the same candidates (same positions and h): its
+  // masks give the neighbour lists (the stages run in that order after each pack)
+  if (p.cmask_epoch != p.epoch)
+    throw Error(Status::SPHDEM_ERR_INTERNAL, "momentum stage without the continuity stage's neighbour masks");
   long long neigh = 0;
 #pragma omp parallel num_threads(nt) reduction(+ : neigh)
   {
@@ -420,15 +426,7 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum) {
       const double xa = p.x[ka], ya = p.y[ka], za = p.z[ka], ha = p.h[ka], iha = p.ih[ka], ha4 = p.hh4[ka];
       const double vxa = p.vx[ka], vya = p.vy[ka], vza = p.vz[ka];
       const double rhoa = p.rho[ka], irhoa = p.irho[ka], pa = p.pterm[ka], ioa = p.iomega[ka];
-      int cnt = 0;
-      if (replay) {
-        cnt = gather_replayed(p.grid, xa, ya, za, nb, p.cmask.data() + p.cmask_at[a]);
-      } else {
-        p.grid.for_ranges(Vec3(xa, ya, za), [&](std::int32_t b, std::int32_t e) {
-          nb.ensure(cnt + (e - b));
-          cnt = filter_range(p.x.data(), p.y.data(), p.z.data(), p.hh4.data(), b, e, xa, ya, za, ha4, nb.idx.data(), cnt);
-        });
-      }
+      const int cnt = gather_replayed(p.grid, xa, ya, za, nb, p.cmask.data() + p.cmask_at[a]);
       const std::int32_t* __restrict idx = nb.idx.data();
       const double *__restrict X = p.x.data(), *__restrict Y = p.y.data(), *__restrict Z = p.z.data();
       const double *__restrict VX = p.vx.data(), *__restrict VY = p.vy.data(), *__restrict VZ = p.vz.data();

@@ -50,6 +50,9 @@ struct ContactHistory {
   Vec3 xi = Vec3::Zero();
 };
 
+// Moment of inertia of a solid sphere of mass m and diameter d: (2/5) m (d/2)^2.
+inline double sphere_inertia(double m, double d) { return 0.1 * m * d * d; }
+
 struct GrainSet {
   std::vector<Index> id;
   std::vector<Vec3> x, v, a;           // a: total acceleration of the last force evaluation
