@@ -24,5 +24,12 @@ inline int omp_thread() {
   return 0;
 #endif
 }
+inline int omp_threads() {  // the threads of the enclosing parallel region
+#ifdef _OPENMP
+  return omp_get_num_threads();
+#else
+  return 1;
+#endif
+}
 }  // namespace sphdem
 

@@ -3,12 +3,19 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <type_traits>
 #include <limits>
 #include <memory>
 #include <numeric>
 #include <sstream>
 
 #include "parallel.hpp"
+
+#if defined(__x86_64__) || defined(_M_X64)
+#include <emmintrin.h>
+#endif
 
 namespace sphdem {
 
@@ -877,14 +884,59 @@ void Solver::sort_particles() {
 }
 
 namespace {
+// bytes [0, n) of src to dst with stores that bypass the caches (x86-64: SSE2 non-temporal
+// stores, which every x86-64 has), elsewhere memcpy
+void stream_bytes(unsigned char* __restrict dst, const unsigned char* __restrict src, std::size_t n) {
+#if defined(__x86_64__) || defined(_M_X64)
+  const std::size_t head = std::min(n, (16 - reinterpret_cast<std::uintptr_t>(dst) % 16) % 16);
+  std::memcpy(dst, src, head);
+  std::size_t k = head;
+  for (; k + 64 <= n; k += 64) {
+    const __m128i a = _mm_loadu_si128(reinterpret_cast<const __m128i*>(src + k));
+    const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(src + k + 16));
+    const __m128i c = _mm_loadu_si128(reinterpret_cast<const __m128i*>(src + k + 32));
+    const __m128i e = _mm_loadu_si128(reinterpret_cast<const __m128i*>(src + k + 48));
+    _mm_stream_si128(reinterpret_cast<__m128i*>(dst + k), a);
+    _mm_stream_si128(reinterpret_cast<__m128i*>(dst + k + 16), b);
+    _mm_stream_si128(reinterpret_cast<__m128i*>(dst + k + 32), c);
+    _mm_stream_si128(reinterpret_cast<__m128i*>(dst + k + 48), e);
+  }
+  std::memcpy(dst + k, src + k, n - k);
+  _mm_sfence();
+#else
+  std::memcpy(dst, src, n);
+#endif
+}
+
 // dst = src, the elements copied by all threads (the per-step backup is a memory copy of the whole
-// state; done by one thread it was a tenth of a grain step at 2 threads)
+// state; done by one thread it was a tenth of a grain step at 2 threads). The backup is written
+// every step and read only after a failure: a large one is written past the caches, so that it
+// costs no read of its old lines and does not evict what the step works on (a settled bed of
+// 50k grains copies about 14 MB per step).
 template <class T>
 void par_copy(std::vector<T>& dst, const std::vector<T>& src, int nt) {
   dst.resize(src.size());
   const std::int64_t n = static_cast<std::int64_t>(src.size());
   T* __restrict d = dst.data();
   const T* __restrict s = src.data();
+  const std::size_t bytes = static_cast<std::size_t>(n) * sizeof(T);
+  // (Eigen's fixed-size vectors are three doubles, copied by memcpy as safely as a double, though
+  // their copy constructor makes them formally not trivially copyable)
+  if constexpr (std::is_trivially_copyable_v<T> || std::is_same_v<T, Vec3>) {
+    if (bytes >= (std::size_t{1} << 18)) {
+      const int t = threads_for(n, nt);
+      unsigned char* db = reinterpret_cast<unsigned char*>(d);
+      const unsigned char* sb = reinterpret_cast<const unsigned char*>(s);
+#pragma omp parallel num_threads(t)
+      {
+        const std::size_t nth = static_cast<std::size_t>(omp_threads()), me = static_cast<std::size_t>(omp_thread());
+        const std::size_t chunk = (bytes / nth + 63) / 64 * 64;  // (whole lines per thread)
+        const std::size_t b = std::min(bytes, me * chunk), e = std::min(bytes, b + chunk);
+        stream_bytes(db + b, sb + b, e - b);
+      }
+      return;
+    }
+  }
   if (threads_for(n, nt) < 2) {
     std::copy(s, s + n, d);
     return;
