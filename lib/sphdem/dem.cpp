@@ -533,8 +533,9 @@ namespace {
 struct LinearLaw {
   double k, beta0, e;
   bool use_e;
+  double two_zeta = 0;  // 2 zeta of beta_from_e, for e given: its logarithm and root once, not per pair
   inline double normal(double delta, double ddot, double, double mred, double& kt, double& beta) const {
-    beta = use_e ? beta_from_e(e, k, mred) : beta0;
+    beta = use_e ? two_zeta * std::sqrt(k * mred) : beta0;  // = beta_from_e(e, k, mred), bit for bit
     kt = k;
     return k * delta + beta * ddot;
   }
@@ -588,6 +589,10 @@ void Solver::contacts_loop() {
     law.beta0 = mdl_.damping;
     law.e = mdl_.restitution;
     law.use_e = mdl_.restitution > 0;
+    if (law.use_e) {
+      const double le = std::log(law.e);
+      law.two_zeta = 2.0 * (-le / std::sqrt(kPi * kPi + le * le));
+    }
   } else {
     law.E = mdl_.E_eff;
     const double e = mdl_.restitution > 0 ? mdl_.restitution : 1.0;

@@ -21,8 +21,10 @@
 //
 // The measured phase starts after `warmup` further steps (default 20, the same after a settle and
 // after a load).
-// Usage: bench_settle nx=25 ny=25 nz=16 nsettle=3000 nrun=2000 warmup=20 threads=1 [skin=S] [save=F | load=F]
-// (skin: the contact list's skin as a fraction of d; LAMMPS's input has 0.2, the solver's default is 0.1)
+// Usage: bench_settle nx=25 ny=25 nz=16 nsettle=3000 nrun=2000 warmup=20 threads=1 [skin=S] [restitution=E] [save=F | load=F]
+// (skin: the contact list's skin as a fraction of d; LAMMPS's input has 0.2, the solver's default is 0.1;
+// restitution: the dashpot of each pair from a restitution coefficient, as a DEM input usually gives
+// it, instead of the constant that matches LAMMPS: not the peer's workload)
 // Prints one "RESULT key=value ..." line: grain-steps/s of each phase; the contacts at the end of
 // the measured phase counted from the positions (grain pairs with r < d, counted from both
 // grains, plus floor contacts; sphdem's half list evaluates each pair once); VmHWM.
@@ -82,6 +84,7 @@ int main(int argc, char** argv) {
   const std::string save = a.str("save", ""), load = a.str("load", "");
   const int warmup = static_cast<int>(a.integer("warmup", 20));
   const double skin = a.real("skin", -1.0);  // contactSkin (fraction of d); default: the solver's
+  const double restitution = a.real("restitution", 0.0);  // > 0: the dashpot from e per pair instead
   a.check_unused();
   const double sp = 1.1 * kD, Lx = nx * sp, Ly = ny * sp, Lz = (nz + 4) * sp;
   const double m = kRho * M_PI / 6.0 * kD * kD * kD;
@@ -96,7 +99,10 @@ int main(int argc, char** argv) {
   SPHDEM_CHECK(s, sphdem_param_set_word(s, "constant/physicsProperties/effects", "(grains contacts friction gravity)"));
   SPHDEM_CHECK(s, sphdem_param_set_word(s, "constant/physicsProperties/contacts/model", "linear"));
   SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/physicsProperties/contacts/stiffness", 2000.0));
-  SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/physicsProperties/contacts/damping", beta));
+  if (restitution > 0)
+    SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/physicsProperties/contacts/restitution", restitution));
+  else
+    SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/physicsProperties/contacts/damping", beta));
   SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/physicsProperties/contacts/friction/coefficient", 0.5));
   SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/physicsProperties/contacts/friction/stiffnessRatio", 2.0 / 7.0));
   const double pp[3] = {0, 0, 0}, pn[3] = {0, 0, 1};
