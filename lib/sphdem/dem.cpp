@@ -516,14 +516,6 @@ void Solver::stage_grain_pack() {
   }
 }
 
-namespace {
-// beta for a pair of reduced mass mred from the restitution coefficient (linear spring-dashpot):
-// zeta = -ln e / sqrt(pi^2 + ln^2 e), beta = 2 zeta sqrt(k mred).
-inline double beta_from_e(double e, double k, double mred) {
-  const double le = std::log(e);
-  return 2.0 * (-le / std::sqrt(kPi * kPi + le * le)) * std::sqrt(k * mred);
-}
-}  // namespace
 
 namespace {
 // Normal laws: force magnitude (positive = repulsive) for overlap delta, closing speed ddot,
@@ -533,9 +525,9 @@ namespace {
 struct LinearLaw {
   double k, beta0, e;
   bool use_e;
-  double two_zeta = 0;  // 2 zeta of beta_from_e, for e given: its logarithm and root once, not per pair
+  double two_zeta = 0;  // 2 zeta for e given (restitution_damping_ratio: once, not per pair)
   inline double normal(double delta, double ddot, double, double mred, double& kt, double& beta) const {
-    beta = use_e ? two_zeta * std::sqrt(k * mred) : beta0;  // = beta_from_e(e, k, mred), bit for bit
+    beta = use_e ? two_zeta * std::sqrt(k * mred) : beta0;  // beta = 2 zeta sqrt(k mred)
     kt = k;
     return k * delta + beta * ddot;
   }
@@ -589,15 +581,10 @@ void Solver::contacts_loop() {
     law.beta0 = mdl_.damping;
     law.e = mdl_.restitution;
     law.use_e = mdl_.restitution > 0;
-    if (law.use_e) {
-      const double le = std::log(law.e);
-      law.two_zeta = 2.0 * (-le / std::sqrt(kPi * kPi + le * le));
-    }
+    if (law.use_e) law.two_zeta = 2.0 * restitution_damping_ratio(law.e);
   } else {
     law.E = mdl_.E_eff;
-    const double e = mdl_.restitution > 0 ? mdl_.restitution : 1.0;
-    const double le = std::log(e);
-    law.zeta = -le / std::sqrt(kPi * kPi + le * le);
+    law.zeta = restitution_damping_ratio(mdl_.restitution > 0 ? mdl_.restitution : 1.0);
   }
   const double mu = mdl_.mu_fric, kt_ratio = mdl_.kt_ratio, mur = mdl_.mu_roll;
   const double sqrt_ratio = std::sqrt(kt_ratio);  // the tangential dashpot: the normal damping ratio

@@ -584,10 +584,7 @@ double Solver::stable_dt(std::string* limiter) const {
     for (double m : gr_.m) mmin = std::min(mmin, m);
     const double mred = 0.5 * mmin;
     double beta = mdl_.damping;
-    if (mdl_.restitution > 0) {
-      const double le = std::log(mdl_.restitution);
-      beta = 2.0 * (-le / std::sqrt(kPi * kPi + le * le)) * std::sqrt(mdl_.kn * mred);
-    }
+    if (mdl_.restitution > 0) beta = 2.0 * restitution_damping_ratio(mdl_.restitution) * std::sqrt(mdl_.kn * mred);
     double w2 = mdl_.kn / mred - (beta / (2 * mred)) * (beta / (2 * mred));
     if (!(w2 > 0)) w2 = mdl_.kn / mred;
     if (mdl_.kn > 0) consider(mdl_.k_contact * kPi / std::sqrt(w2) * mdl_.substeps, "contact");

@@ -25,6 +25,13 @@
 
 namespace sphdem {
 
+// Damping ratio of a linear spring-dashpot contact with restitution coefficient e:
+// zeta = -ln e / sqrt(pi^2 + ln^2 e) (the dashpot is beta = 2 zeta sqrt(k m_red)).
+inline double restitution_damping_ratio(double e) {
+  const double le = std::log(e);
+  return -le / std::sqrt(kPi * kPi + le * le);
+}
+
 enum class Phase { Fluid = 0, Grain = 1, Wall = 2 };
 
 struct Effects {
