@@ -908,8 +908,8 @@ void stream_bytes(unsigned char* __restrict dst, const unsigned char* __restrict
 // dst = src, the elements copied by all threads (the per-step backup is a memory copy of the whole
 // state; done by one thread it was a tenth of a grain step at 2 threads). The backup is written
 // every step and read only after a failure: a large one is written past the caches, so that it
-// costs no read of its old lines and does not evict what the step works on (a settled bed of
-// 50k grains copies about 14 MB per step).
+// costs no read of its old lines and does not evict what the step works on (a bed of 50k grains
+// copies seven vectors per grain, 8.4 MB, and its springs every step).
 template <class T>
 void par_copy(std::vector<T>& dst, const std::vector<T>& src, int nt) {
   dst.resize(src.size());
