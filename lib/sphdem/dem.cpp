@@ -615,10 +615,18 @@ void Solver::contacts_loop() {
   // those contacts. Pass 2: each grain adds the other side of the pairs that name it, in the
   // canonical order of in_entry. Both passes write only the grain's own data: no atomics, and the
   // sums do not depend on the number of threads.
+  // Pass 1's work is split in contiguous ranges of grains with equal shares of list entries (plus
+  // one per grain for its planes and its own data), the same ranges every step while the list
+  // stands: each thread keeps working on the grains whose slots, forces and springs its cache
+  // holds (dynamic chunks moved them between the cores every step, which cost more than the
+  // imbalance they removed).
+  const std::int32_t* __restrict CST = cl.start.data();
 #pragma omp parallel num_threads(nt) reduction(max : omax)
   {
-#pragma omp for schedule(dynamic, 64)
-  for (std::int64_t i = 0; i < n; ++i) {
+  const int nth = omp_threads(), me = omp_thread();
+  auto before = [CST](long long i) { return CST[i]; };
+  const std::int64_t i_begin = balanced_first(before, n, 1, me, nth), i_end = balanced_first(before, n, 1, me + 1, nth);
+  for (std::int64_t i = i_begin; i < i_end; ++i) {
     const GrainPacked::Slot& own = CS[i];  // natural slots: grain i is slot i
     const Vec3 xi(own.x, own.y, own.z);
     const Vec3 vi(own.vx, own.vy, own.vz);
@@ -726,6 +734,7 @@ void Solver::contacts_loop() {
     gr_.f_contact[i] = f;
     if constexpr (Rot) gr_.torque[i] = tq;
   }
+#pragma omp barrier
 #pragma omp for schedule(static)
   for (std::int64_t i = 0; i < n; ++i) {
     const std::int32_t b = cl.in_start[i], e = cl.in_start[i + 1];

@@ -14,9 +14,30 @@ inline int resolve_threads(int requested) {
   return 1;
 #endif
 }
-// Threads for a light loop over n elements (a copy, a scan): below a few thousand elements a
-// parallel region costs more than it saves, so such loops stay on one thread.
-inline int threads_for(long long n, int nt) { return n < 16384 ? 1 : nt; }
+// Threads for a light loop over n elements (a copy, a scan): below about two thousand elements a
+// parallel region costs more than it saves, so such loops stay on one thread. (At 16384, a bed of
+// 10k grains ran its light loops on one thread while the other waited: 2 threads were no faster
+// than one.)
+inline int threads_for(long long n, int nt) { return n < 2048 ? 1 : nt; }
+// The first item of part `part` of `parts` contiguous ranges of items [0, n) with equal shares of
+// work, where items [0, i) cost cost_before(i) (a non-decreasing prefix sum, such as a CSR start
+// array) plus per_item each. The pair loops split their particles so instead of handing out
+// dynamic chunks: the same thread then works on the same particles in every pass of a step and in
+// the next steps, while their data stays in its core's cache.
+template <class Prefix>
+inline long long balanced_first(Prefix&& cost_before, long long n, long long per_item, int part, int parts) {
+  if (part <= 0) return 0;
+  if (part >= parts) return n;
+  const long long total = static_cast<long long>(cost_before(n)) + per_item * n;
+  const long long target = static_cast<long long>(static_cast<double>(total) * part / parts);
+  long long lo = 0, hi = n;  // the first i whose cost before it reaches the target
+  while (lo < hi) {
+    const long long mid = lo + (hi - lo) / 2;
+    if (static_cast<long long>(cost_before(mid)) + per_item * mid < target) lo = mid + 1;
+    else hi = mid;
+  }
+  return lo;
+}
 inline int omp_thread() {
 #ifdef _OPENMP
   return omp_get_thread_num();

@@ -21,6 +21,9 @@
 namespace sphdem {
 
 namespace {
+// The work of one neighbour query besides its candidates, in mask bytes (8 candidates each): the
+// cell ranges it visits and its own particle's data (the pair loops' split between threads).
+constexpr long long kQueryCost = 8;
 inline double powi7(double x) {
   const double x2 = x * x, x4 = x2 * x2;
   return x4 * x2 * x;
@@ -249,8 +252,12 @@ void wall_loop(Solver& S, const Model& mdl, WallSet& wl, std::size_t nprimary, b
 #pragma omp parallel num_threads(nt)
   {
     NeighbourScratch& nb = S.scratch(omp_thread());
-#pragma omp for schedule(dynamic, 64)
-    for (std::int64_t q = 0; q < nws; ++q) {
+    // contiguous ranges of equal candidate counts (the masks' sizes), the same in both wall passes
+    const std::int64_t* __restrict at = p.wmask_at.data();
+    auto before = [at](long long q) { return at[q]; };
+    const std::int64_t q0 = balanced_first(before, nws, kQueryCost, omp_thread(), omp_threads());
+    const std::int64_t q1 = balanced_first(before, nws, kQueryCost, omp_thread() + 1, omp_threads());
+    for (std::int64_t q = q0; q < q1; ++q) {
       const std::int32_t s = p.wall_slots[q];
       const std::int32_t w = -1 - p.src[s];
       const double xw = p.x[s], yw = p.y[s], zw = p.z[s], ihw = p.ih[s], hw4 = p.hh4[s];
@@ -347,8 +354,13 @@ void continuity_loop(Solver& S, const int nt, const double dt) {
 #pragma omp parallel num_threads(nt)
   {
     NeighbourScratch& nb = S.scratch(omp_thread());
-#pragma omp for schedule(dynamic, 64)
-    for (std::int64_t a = 0; a < n; ++a) {
+    // contiguous ranges of equal candidate counts (the masks' sizes): the momentum pass takes the
+    // same ranges, so each thread reads back the masks and the particles it wrote
+    const std::int64_t* __restrict at = p.cmask_at.data();
+    auto before = [at](long long q) { return at[q]; };
+    const std::int64_t a0 = balanced_first(before, n, kQueryCost, omp_thread(), omp_threads());
+    const std::int64_t a1 = balanced_first(before, n, kQueryCost, omp_thread() + 1, omp_threads());
+    for (std::int64_t a = a0; a < a1; ++a) {
       const std::int32_t ka = p.owned_slot[a];
       const double xa = p.x[ka], ya = p.y[ka], za = p.z[ka], iha = p.ih[ka], ha4 = p.hh4[ka];
       const double vxa = p.vx[ka], vya = p.vy[ka], vza = p.vz[ka];
@@ -414,8 +426,11 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum) {
 #pragma omp parallel num_threads(nt) reduction(+ : neigh)
   {
     NeighbourScratch& nb = S.scratch(omp_thread());
-#pragma omp for schedule(dynamic, 64)
-    for (std::int64_t a = 0; a < n; ++a) {
+    const std::int64_t* __restrict at = p.cmask_at.data();  // (the continuity pass's ranges)
+    auto before = [at](long long q) { return at[q]; };
+    const std::int64_t a0 = balanced_first(before, n, kQueryCost, omp_thread(), omp_threads());
+    const std::int64_t a1 = balanced_first(before, n, kQueryCost, omp_thread() + 1, omp_threads());
+    for (std::int64_t a = a0; a < a1; ++a) {
       const std::int32_t ka = p.owned_slot[a];
       const double xa = p.x[ka], ya = p.y[ka], za = p.z[ka], ha = p.h[ka], iha = p.ih[ka], ha4 = p.hh4[ka];
       const double vxa = p.vx[ka], vya = p.vy[ka], vza = p.vz[ka];
