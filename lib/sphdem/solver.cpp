@@ -2,6 +2,7 @@
 #include "solver.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -641,23 +642,29 @@ double Solver::step_once(double dt) {
     const double half = 0.5 * dt;
     auto tm = std::make_unique<ScopedTimer>(prof_["integrate"]);
     const std::int64_t nf = static_cast<std::int64_t>(fl_.size());
-#pragma omp parallel for schedule(static) num_threads(nt)
-    for (std::int64_t i = 0; i < nf; ++i) {
-      fl_.v[i] += half * fl_.a[i];
-      fl_.x[i] += dt * fl_.v[i];
-    }
     const bool grains_move = eff_.grains && t_ >= mdl_.release_time;
     const std::int64_t ng = static_cast<std::int64_t>(gr_.size());
     const bool rot = eff_.rotation();
     const bool sub = grains_move && eff_.contacts && mdl_.substeps > 1;
-    if (grains_move && !sub) {
-#pragma omp parallel for schedule(static) num_threads(nt)
-      for (std::int64_t i = 0; i < ng; ++i) {
-        gr_.v[i] += half * gr_.a[i];
-        gr_.x[i] += dt * gr_.v[i];
-        if (rot) gr_.w[i] += half * gr_.alpha[i];
+    const bool kick_grains = grains_move && !sub;
+    // (one parallel region for both sets: each region's fork and join is a cost of its own)
+#pragma omp parallel num_threads(threads_for(nf + (kick_grains ? ng : 0), nt))
+    {
+#pragma omp for schedule(static) nowait
+      for (std::int64_t i = 0; i < nf; ++i) {
+        fl_.v[i] += half * fl_.a[i];
+        fl_.x[i] += dt * fl_.v[i];
       }
-    } else if (!grains_move) {
+      if (kick_grains) {
+#pragma omp for schedule(static) nowait
+        for (std::int64_t i = 0; i < ng; ++i) {
+          gr_.v[i] += half * gr_.a[i];
+          gr_.x[i] += dt * gr_.v[i];
+          if (rot) gr_.w[i] += half * gr_.alpha[i];
+        }
+      }
+    }
+    if (!grains_move) {
       for (std::int64_t i = 0; i < ng; ++i) gr_.v[i].setZero();
       if (rot) for (std::int64_t i = 0; i < ng; ++i) gr_.w[i].setZero();
     }
@@ -678,13 +685,17 @@ double Solver::step_once(double dt) {
     grains_done_ = false;
     tm = std::make_unique<ScopedTimer>(prof_["integrate"]);
     const bool grains_move_now = eff_.grains && t_ >= mdl_.release_time;
-#pragma omp parallel for schedule(static) num_threads(nt)
-    for (std::int64_t i = 0; i < nf; ++i) fl_.v[i] += half * fl_.a[i];
-    if (grains_move_now && grains_move && !sub) {
-#pragma omp parallel for schedule(static) num_threads(nt)
-      for (std::int64_t i = 0; i < ng; ++i) {
-        gr_.v[i] += half * gr_.a[i];
-        if (rot) gr_.w[i] += half * gr_.alpha[i];
+    const bool kick_grains_now = grains_move_now && kick_grains;
+#pragma omp parallel num_threads(threads_for(nf + (kick_grains_now ? ng : 0), nt))
+    {
+#pragma omp for schedule(static) nowait
+      for (std::int64_t i = 0; i < nf; ++i) fl_.v[i] += half * fl_.a[i];
+      if (kick_grains_now) {
+#pragma omp for schedule(static) nowait
+        for (std::int64_t i = 0; i < ng; ++i) {
+          gr_.v[i] += half * gr_.a[i];
+          if (rot) gr_.w[i] += half * gr_.alpha[i];
+        }
       }
     }
     tm.reset();
@@ -905,65 +916,92 @@ void stream_bytes(unsigned char* __restrict dst, const unsigned char* __restrict
 #endif
 }
 
-// dst = src, the elements copied by all threads (the per-step backup is a memory copy of the whole
-// state; done by one thread it was a tenth of a grain step at 2 threads). The backup is written
-// every step and read only after a failure: a large one is written past the caches, so that it
-// costs no read of its old lines and does not evict what the step works on (a bed of 50k grains
-// copies seven vectors per grain, 8.4 MB, and its springs every step).
-template <class T>
-void par_copy(std::vector<T>& dst, const std::vector<T>& src, int nt) {
-  dst.resize(src.size());
-  const std::int64_t n = static_cast<std::int64_t>(src.size());
-  T* __restrict d = dst.data();
-  const T* __restrict s = src.data();
-  const std::size_t bytes = static_cast<std::size_t>(n) * sizeof(T);
-  // (Eigen's fixed-size vectors are three doubles, copied by memcpy as safely as a double, though
-  // their copy constructor makes them formally not trivially copyable)
-  if constexpr (std::is_trivially_copyable_v<T> || std::is_same_v<T, Vec3>) {
-    if (bytes >= (std::size_t{1} << 18)) {
-      const int t = threads_for(n, nt);
-      unsigned char* db = reinterpret_cast<unsigned char*>(d);
-      const unsigned char* sb = reinterpret_cast<const unsigned char*>(s);
+}  // namespace
+
+// A batch of copies dst = src run in one parallel region (the per-step backup is a memory copy of
+// the whole state, some twenty arrays: one region for each cost a bed of 10k grains a tenth of its
+// step at 2 threads in fork-joins and waits). The threads split the concatenated bytes in whole
+// cache lines. The backup is written every step and read only after a failure: the arrays of
+// 256 KiB and more are written past the caches, so that they cost no read of their old lines and
+// do not evict what the step works on (a bed of 50k grains copies seven vectors per grain, 8.4 MB,
+// and its springs every step). Fixed capacity: no allocation in the step.
+struct CopyBatch {
+  struct Job {
+    unsigned char* d;
+    const unsigned char* s;
+    std::size_t n;
+  };
+  std::array<Job, 64> jobs;
+  std::size_t count = 0, bytes = 0;
+  int nt = 1;
+  explicit CopyBatch(int threads) : nt(threads) {}
+  ~CopyBatch() { run(); }
+  CopyBatch(const CopyBatch&) = delete;
+  CopyBatch& operator=(const CopyBatch&) = delete;
+  template <class T>
+  void add(std::vector<T>& dst, const std::vector<T>& src) {
+    // (Eigen's fixed-size vectors are three doubles, copied by memcpy as safely as a double, though
+    // their copy constructor makes them formally not trivially copyable)
+    static_assert(std::is_trivially_copyable_v<T> || std::is_same_v<T, Vec3>, "CopyBatch: a memory copy");
+    dst.resize(src.size());
+    const std::size_t n = src.size() * sizeof(T);
+    if (n == 0) return;
+    if (count == jobs.size()) run();
+    jobs[count++] = {reinterpret_cast<unsigned char*>(dst.data()), reinterpret_cast<const unsigned char*>(src.data()), n};
+    bytes += n;
+  }
+  void run() {
+    if (count == 0) return;
+    constexpr std::size_t kStream = std::size_t{1} << 18;
+    auto copy_part = [this](std::size_t b, std::size_t e) {  // bytes [b, e) of the concatenation
+      std::size_t o = 0;
+      for (std::size_t j = 0; j < count && o < e; o += jobs[j].n, ++j) {
+        const std::size_t lo = std::max(b, o), hi = std::min(e, o + jobs[j].n);
+        if (lo >= hi) continue;
+        if (jobs[j].n >= kStream) stream_bytes(jobs[j].d + (lo - o), jobs[j].s + (lo - o), hi - lo);
+        else std::memcpy(jobs[j].d + (lo - o), jobs[j].s + (lo - o), hi - lo);
+      }
+    };
+    const int t = bytes >= 16384 ? nt : 1;
+    if (t < 2) {
+      copy_part(0, bytes);
+    } else {
 #pragma omp parallel num_threads(t)
       {
         const std::size_t nth = static_cast<std::size_t>(omp_threads()), me = static_cast<std::size_t>(omp_thread());
         const std::size_t chunk = (bytes / nth + 63) / 64 * 64;  // (whole lines per thread)
         const std::size_t b = std::min(bytes, me * chunk), e = std::min(bytes, b + chunk);
-        stream_bytes(db + b, sb + b, e - b);
+        copy_part(b, e);
       }
-      return;
     }
+    count = 0;
+    bytes = 0;
   }
-  if (threads_for(n, nt) < 2) {
-    std::copy(s, s + n, d);
-    return;
-  }
-#pragma omp parallel for schedule(static) num_threads(nt)
-  for (std::int64_t i = 0; i < n; ++i) d[i] = s[i];
-}
-}  // namespace
+};
 
-void Solver::backup_constant_fields(int nt) {
-  par_copy(backup_.fl.id, fl_.id, nt); par_copy(backup_.fl.m, fl_.m, nt);
+
+void Solver::backup_constant_fields(CopyBatch& c) {
+  c.add(backup_.fl.id, fl_.id); c.add(backup_.fl.m, fl_.m);
   GrainSet& g = backup_.gr;
-  par_copy(g.id, gr_.id, nt); par_copy(g.d, gr_.d, nt); par_copy(g.m, gr_.m, nt); par_copy(g.rho_p, gr_.rho_p, nt);
-  par_copy(g.f_ext, gr_.f_ext, nt);
+  c.add(g.id, gr_.id); c.add(g.d, gr_.d); c.add(g.m, gr_.m); c.add(g.rho_p, gr_.rho_p);
+  c.add(g.f_ext, gr_.f_ext);
 }
 
-void Solver::backup_coupling_fields(int nt) {
+void Solver::backup_coupling_fields(CopyBatch& c) {
   GrainSet& g = backup_.gr;
-  par_copy(g.f_fluid, gr_.f_fluid, nt); par_copy(g.f_drag, gr_.f_drag, nt);
-  par_copy(g.f_press, gr_.f_press, nt); par_copy(g.eps, gr_.eps, nt); par_copy(g.shepard, gr_.shepard, nt);
-  par_copy(g.uf, gr_.uf, nt); par_copy(g.S, gr_.S, nt); par_copy(g.t_drag, gr_.t_drag, nt);
-  par_copy(g.f_am, gr_.f_am, nt); par_copy(g.f_lift, gr_.f_lift, nt); par_copy(g.af, gr_.af, nt);
+  c.add(g.f_fluid, gr_.f_fluid); c.add(g.f_drag, gr_.f_drag);
+  c.add(g.f_press, gr_.f_press); c.add(g.eps, gr_.eps); c.add(g.shepard, gr_.shepard);
+  c.add(g.uf, gr_.uf); c.add(g.S, gr_.S); c.add(g.t_drag, gr_.t_drag);
+  c.add(g.f_am, gr_.f_am); c.add(g.f_lift, gr_.f_lift); c.add(g.af, gr_.af);
 }
 
 // A partial backup becomes a full one (before a re-sort or a removal changes what it left out).
 void Solver::complete_backup() {
   if (!(mdl_.backup && backup_.valid && backup_.partial)) return;
-  const int nt = resolve_threads(mdl_.threads);
-  if (!backup_.coupling) backup_coupling_fields(nt);
-  backup_constant_fields(nt);
+  CopyBatch c(resolve_threads(mdl_.threads));
+  if (!backup_.coupling) backup_coupling_fields(c);
+  backup_constant_fields(c);
+  c.run();
   backup_.partial = false;
   backup_.coupling = true;
 }
@@ -980,16 +1018,17 @@ void Solver::save_backup() {
   // anyway, complete_backup() first copies what was left out (still the step's starting values).
   backup_.partial = (nstep_ + 1) % mdl_.sort_interval != 0;
   backup_.coupling = !backup_.partial || eff_.coupling;
+  CopyBatch c(nt);
   FluidSet& b = backup_.fl;
-  par_copy(b.x, fl_.x, nt); par_copy(b.v, fl_.v, nt); par_copy(b.a, fl_.a, nt);
-  par_copy(b.rho, fl_.rho, nt); par_copy(b.drho, fl_.drho, nt);
-  par_copy(b.h, fl_.h, nt); par_copy(b.P, fl_.P, nt); par_copy(b.eps, fl_.eps, nt);
+  c.add(b.x, fl_.x); c.add(b.v, fl_.v); c.add(b.a, fl_.a);
+  c.add(b.rho, fl_.rho); c.add(b.drho, fl_.drho);
+  c.add(b.h, fl_.h); c.add(b.P, fl_.P); c.add(b.eps, fl_.eps);
   GrainSet& g = backup_.gr;
-  par_copy(g.x, gr_.x, nt); par_copy(g.v, gr_.v, nt); par_copy(g.a, gr_.a, nt);
-  par_copy(g.f_contact, gr_.f_contact, nt);
-  par_copy(g.w, gr_.w, nt); par_copy(g.alpha, gr_.alpha, nt); par_copy(g.torque, gr_.torque, nt);
-  if (backup_.coupling) backup_coupling_fields(nt);
-  if (!backup_.partial) backup_constant_fields(nt);
+  c.add(g.x, gr_.x); c.add(g.v, gr_.v); c.add(g.a, gr_.a);
+  c.add(g.f_contact, gr_.f_contact);
+  c.add(g.w, gr_.w); c.add(g.alpha, gr_.alpha); c.add(g.torque, gr_.torque);
+  if (backup_.coupling) backup_coupling_fields(c);
+  if (!backup_.partial) backup_constant_fields(c);
   // the springs, flat: copying one vector per grain was a tenth of a settled bed's step
   g.hist.clear();
   backup_.hot = false;
@@ -999,13 +1038,14 @@ void Solver::save_backup() {
   } else if (springs_hot_) {
     // the springs where they are: a copy of the list's arrays (turned into the flat form only if
     // the list changes before the step ends)
-    par_copy(backup_.spr, cl_.spr, nt); par_copy(backup_.pspr, cl_.pspr, nt);
-    par_copy(backup_.son, cl_.son, nt); par_copy(backup_.pon, cl_.pon, nt);
+    c.add(backup_.spr, cl_.spr); c.add(backup_.pspr, cl_.pspr);
+    c.add(backup_.son, cl_.son); c.add(backup_.pon, cl_.pon);
     backup_.hot = true;
     backup_.epoch = cl_.epoch;
   } else {
     springs_flat(backup_.hist_start, backup_.hist_flat);
   }
+  c.run();
   static_assert(sizeof(GrainSet) == 24 * sizeof(std::vector<double>), "save_backup: copy every GrainSet field");
   backup_.valid = true;
 }
@@ -1057,40 +1097,49 @@ void Solver::restore_backup() {
 
 // ---------------------------------------------------------------------------------------------
 // Blow-up guard: NaN/inf, density out of range, particles leaving the domain, dt collapse.
-namespace {
-// The lowest index i < n for which bad(i) holds (n if none), found by all threads.
-template <class Pred>
-std::int64_t first_where(std::int64_t n, int nt, Pred&& bad) {
-  std::int64_t first = n;
-#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt)) reduction(min : first)
-  for (std::int64_t i = 0; i < n; ++i)
-    if (i < first && bad(i)) first = i;
-  return first;
-}
-}  // namespace
 
 void Solver::check_state() {
   ScopedTimer tm(prof_["guard"]);
   const std::size_t nf = fl_.size();
   std::int64_t bad = -1;
   int why = 0;
+  const bool has_eps = !fl_.eps.empty();
+  auto finite = [&](std::int64_t i) {
+    return fl_.x[i].allFinite() && fl_.v[i].allFinite() && fl_.a[i].allFinite() && std::isfinite(fl_.rho[i]) &&
+           std::isfinite(fl_.drho[i]);
+  };
+  auto fluid_bad = [&](std::int64_t i) {
+    const double e = has_eps ? fl_.eps[i] : 1.0;
+    const double r = fl_.rho[i] / (e * mdl_.rho0);
+    return !(finite(i) && r >= mdl_.rho_ratio_min && r <= mdl_.rho_ratio_max);
+  };
+  auto grain_bad = [&](std::int64_t k) { return !(gr_.x[k].allFinite() && gr_.v[k].allFinite() && gr_.a[k].allFinite()); };
+  auto outside = [&](const Vec3& x) {
+    for (int ax = 0; ax < 3; ++ax)
+      if (!box_.periodic[ax] && (x[ax] < box_.lo[ax] || x[ax] > box_.hi[ax])) return true;
+    return false;
+  };
+  // The first (lowest index) fluid particle and grain that fail each test, found by all threads in
+  // one parallel region; then the failures in the order of the tests: fluid state, grain state,
+  // domain (the rare rest of the particles outside is collected on one thread).
+  const std::int64_t nfi = static_cast<std::int64_t>(nf), ngi = static_cast<std::int64_t>(gr_.size());
+  std::int64_t f_bad = nfi, f_out = nfi, g_bad = ngi, g_out = ngi;
+#pragma omp parallel num_threads(threads_for(nfi + ngi, resolve_threads(mdl_.threads)))
   {
-    // the first particle (lowest index) that fails
-    const std::int64_t n = static_cast<std::int64_t>(nf);
-    const bool has_eps = !fl_.eps.empty();
-    auto finite = [&](std::int64_t i) {
-      return fl_.x[i].allFinite() && fl_.v[i].allFinite() && fl_.a[i].allFinite() && std::isfinite(fl_.rho[i]) &&
-             std::isfinite(fl_.drho[i]);
-    };
-    const std::int64_t first = first_where(n, resolve_threads(mdl_.threads), [&](std::int64_t i) {
-      const double e = has_eps ? fl_.eps[i] : 1.0;
-      const double r = fl_.rho[i] / (e * mdl_.rho0);
-      return !(finite(i) && r >= mdl_.rho_ratio_min && r <= mdl_.rho_ratio_max);
-    });
-    if (first < n) {
-      bad = first;
-      why = finite(first) ? 2 : 1;
+#pragma omp for schedule(static) nowait reduction(min : f_bad, f_out)
+    for (std::int64_t i = 0; i < nfi; ++i) {
+      if (i < f_bad && fluid_bad(i)) f_bad = i;
+      if (i < f_out && outside(fl_.x[i])) f_out = i;
     }
+#pragma omp for schedule(static) nowait reduction(min : g_bad, g_out)
+    for (std::int64_t k = 0; k < ngi; ++k) {
+      if (k < g_bad && grain_bad(k)) g_bad = k;
+      if (k < g_out && outside(gr_.x[k])) g_out = k;
+    }
+  }
+  if (f_bad < nfi) {
+    bad = f_bad;
+    why = finite(f_bad) ? 2 : 1;
   }
   if (bad >= 0) {
     const std::size_t i = static_cast<std::size_t>(bad);
@@ -1107,32 +1156,17 @@ void Solver::check_state() {
     throw NumericError(o.str());
   }
   // the grains: the first (lowest index) with a non-finite state
-  {
-    const std::int64_t ng = static_cast<std::int64_t>(gr_.size());
-    const std::int64_t j = first_where(ng, resolve_threads(mdl_.threads), [&](std::int64_t k) {
-      return !(gr_.x[k].allFinite() && gr_.v[k].allFinite() && gr_.a[k].allFinite());
-    });
-    if (j < ng) {
-      std::ostringstream o;
-      o << "t = " << t_ << ", step " << nstep_ << ": grain id " << gr_.id[j] << " at (" << gr_.x[j].transpose()
-        << ") has a non-finite state; last forces: contact (" << gr_.f_contact[j].transpose() << ") N, fluid ("
-        << gr_.f_fluid[j].transpose() << ") N, of which drag (" << gr_.f_drag[j].transpose() << ") N";
-      throw NumericError(o.str());
-    }
+  if (g_bad < ngi) {
+    const std::int64_t j = g_bad;
+    std::ostringstream o;
+    o << "t = " << t_ << ", step " << nstep_ << ": grain id " << gr_.id[j] << " at (" << gr_.x[j].transpose()
+      << ") has a non-finite state; last forces: contact (" << gr_.f_contact[j].transpose() << ") N, fluid ("
+      << gr_.f_fluid[j].transpose() << ") N, of which drag (" << gr_.f_drag[j].transpose() << ") N";
+    throw NumericError(o.str());
   }
   // domain
-  auto outside = [&](const Vec3& x) {
-    for (int ax = 0; ax < 3; ++ax)
-      if (!box_.periodic[ax] && (x[ax] < box_.lo[ax] || x[ax] > box_.hi[ax])) return true;
-    return false;
-  };
-  // the first particle outside, found by all threads; the (rare) rest from there on one
-  auto first_outside = [&](const std::vector<Vec3>& x) {
-    return static_cast<std::size_t>(first_where(static_cast<std::int64_t>(x.size()), resolve_threads(mdl_.threads),
-                                                [&](std::int64_t i) { return outside(x[i]); }));
-  };
   std::vector<Index> lost_f, lost_g;
-  for (std::size_t i = first_outside(fl_.x); i < nf; ++i)
+  for (std::size_t i = static_cast<std::size_t>(f_out); i < nf; ++i)
     if (outside(fl_.x[i])) {
       if (!mdl_.remove_lost) {
         std::ostringstream o;
@@ -1142,7 +1176,7 @@ void Solver::check_state() {
       }
       lost_f.push_back(fl_.id[i]);
     }
-  for (std::size_t j = first_outside(gr_.x); j < gr_.size(); ++j)
+  for (std::size_t j = static_cast<std::size_t>(g_out); j < gr_.size(); ++j)
     if (outside(gr_.x[j])) {
       if (!mdl_.remove_lost) {
         std::ostringstream o;

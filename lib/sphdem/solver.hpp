@@ -33,6 +33,7 @@ inline double restitution_damping_ratio(double e) {
 }
 
 enum class Phase { Fluid = 0, Grain = 1, Wall = 2 };
+struct CopyBatch;  // (solver.cpp: the backup's copies, in one parallel region)
 
 struct Effects {
   bool fluid = false, viscosity = false, artificialViscosity = false, gravity = false;
@@ -334,8 +335,8 @@ class Solver {
   void springs_flat(std::vector<std::int32_t>& st, std::vector<ContactHistory>& flat) const;
   template <class F> void each_hot_spring(std::int64_t i, F&& f) const;
   void backup_springs_to_flat();  // before the list's entries change meaning mid-step
-  void backup_constant_fields(int nt);
-  void backup_coupling_fields(int nt);
+  void backup_constant_fields(CopyBatch& c);
+  void backup_coupling_fields(CopyBatch& c);
   void complete_backup();  // before a re-sort or a removal changes what a partial backup left out
   struct Backup {
     double t = 0;
