@@ -25,6 +25,22 @@ option(SPHDEM_FORTRAN "Build the Fortran module and host (needs gfortran)" ON)
 
 if(SPHDEM_NATIVE AND NOT SPHDEM_SANITIZE AND NOT SPHDEM_TSAN)
   add_compile_options($<$<COMPILE_LANGUAGE:C,CXX>:-march=native>)
+  # On AMD, vector gathers are slow (microcoded); GCC's tuning for its Zen models avoids them except
+  # the 8-wide ones, which only AVX-512 makes (Zen 4 and 5: GCC 12 tunes them as Zen 3). The pair
+  # loops gather the neighbours' fields: built without gathers they ran 16 % (matching dam break)
+  # and 18 % (default physics) faster on a Zen 5 (tests/benchmarks/README.md). Intel CPUs keep
+  # the compiler's choice.
+  if(EXISTS /proc/cpuinfo)
+    file(STRINGS /proc/cpuinfo sphdem_cpu_vendor REGEX "^vendor_id" LIMIT_COUNT 1)
+    if(sphdem_cpu_vendor MATCHES "AuthenticAMD")
+      include(CheckCXXCompilerFlag)
+      set(sphdem_nogather "-mtune-ctrl=^use_gather_2parts,^use_gather_4parts,^use_gather")
+      check_cxx_compiler_flag("${sphdem_nogather}" SPHDEM_HAS_NOGATHER)
+      if(SPHDEM_HAS_NOGATHER)
+        add_compile_options($<$<COMPILE_LANGUAGE:C,CXX>:${sphdem_nogather}>)
+      endif()
+    endif()
+  endif()
 endif()
 add_compile_options($<$<COMPILE_LANGUAGE:C,CXX>:-Wall> $<$<COMPILE_LANGUAGE:C,CXX>:-Wextra>)
 # sqrt and friends never set errno here, which lets the pair loops vectorise; and no code traps on

@@ -624,7 +624,7 @@ void Solver::contacts_loop() {
 #pragma omp parallel num_threads(nt) reduction(max : omax)
   {
   const int nth = omp_threads(), me = omp_thread();
-  auto before = [CST](long long i) { return CST[i]; };
+  auto before = [CST](long long i) -> long long { return CST ? CST[i] : 0; };  // (no list without grains)
   const std::int64_t i_begin = balanced_first(before, n, 1, me, nth), i_end = balanced_first(before, n, 1, me + 1, nth);
   for (std::int64_t i = i_begin; i < i_end; ++i) {
     const GrainPacked::Slot& own = CS[i];  // natural slots: grain i is slot i
