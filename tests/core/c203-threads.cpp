@@ -1,9 +1,14 @@
 // c203: results do not depend on the thread count. Every particle gathers from its neighbours in
-// a fixed order, so one and two threads agree bit for bit.
+// a fixed order, so one and two threads agree bit for bit; so do 1, 2 and 3 threads for a dense bed
+// of grains with friction and a floor (each pair evaluated once, its force returned to the partner
+// in a second pass). The split of the pair loops between threads (balanced_first) covers every
+// particle once, in contiguous ranges of near-equal work.
 #include <cstring>
+#include <random>
 
 #include "cmocka_cxx.hpp"
 #include "core/scene_core.hpp"
+#include "sphdem/parallel.hpp"
 
 using namespace sphdem;
 
@@ -31,7 +36,98 @@ static void test_one_vs_two_threads(void**) {
   assert_memory_equal(a.data(), b.data(), a.size() * sizeof(double));
 }
 
+// 16 x 16 x 12 grains (3072: above the size from which the light loops run on every thread),
+// polydisperse, dropped on a floor plane in a box periodic in x and y, with contacts, friction and
+// rolling resistance; re-sorted every 7 steps, so the contact list is rebuilt and carried over
+static std::vector<double> run_grains(int threads) {
+  Solver s;
+  auto& p = s.params();
+  const double d = 1e-3, L = 16 * d;
+  p.set_vector("constant/domain/min", Vec3(0, 0, 0));
+  p.set_vector("constant/domain/max", Vec3(L, L, 20 * d));
+  p.set_words("constant/domain/periodic", {"x", "y"});
+  p.set_words("constant/physicsProperties/effects", {"grains", "contacts", "friction", "rollingResistance", "gravity"});
+  p.set_real("constant/physicsProperties/contacts/stiffness", 50.0);
+  p.set_real("constant/physicsProperties/contacts/restitution", 0.5);
+  p.set_real("constant/physicsProperties/contacts/friction/coefficient", 0.5);
+  p.set_real("constant/physicsProperties/contacts/rollingResistance/coefficient", 0.1);
+  p.set_vector("constant/physicsProperties/contacts/planes/floor/point", Vec3(0, 0, 0));
+  p.set_vector("constant/physicsProperties/contacts/planes/floor/normal", Vec3(0, 0, 1));
+  p.set_integer("system/sphSchemes/parallel/threads", threads);
+  p.set_integer("system/sphSchemes/parallel/sortInterval", 7);
+  p.set_bool("system/controlDict/adjustTimeStep", false);
+  p.set_real("system/controlDict/deltaT", 2e-5);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> U(-1, 1), D(0.95, 1.1);  // overlapping at the start
+  std::vector<double> x, v, dd;
+  for (int k = 0; k < 12; ++k)
+    for (int j = 0; j < 16; ++j)
+      for (int i = 0; i < 16; ++i) {
+        x.insert(x.end(), {(i + 0.5 + 0.05 * U(rng)) * d, (j + 0.5 + 0.05 * U(rng)) * d, (k + 0.6) * 0.95 * d});
+        v.insert(v.end(), {0.01 * U(rng), 0.01 * U(rng), 0.01 * U(rng)});
+        dd.push_back(D(rng) * d);
+      }
+  std::vector<double> rr(dd.size(), 2500.0);
+  s.add_grains(dd.size(), x.data(), v.data(), dd.data(), rr.data());
+  s.initialize();
+  for (int n = 0; n < 150; ++n) s.step_once();
+  std::vector<double> out;
+  const std::size_t N = s.count(Phase::Grain);
+  for (const char* f : {"position", "velocity", "contactForce"}) {
+    const int c = s.field_components(Phase::Grain, f);
+    assert_true(c > 0);
+    std::vector<double> buf(N * c);
+    s.field_copy(Phase::Grain, f, buf.data());
+    out.insert(out.end(), buf.begin(), buf.end());
+  }
+  std::size_t touching = 0;  // grains with a contact force: the bed is dense
+  for (std::size_t j = 0; j < N; ++j) touching += out[6 * N + 3 * j] != 0.0 || out[6 * N + 3 * j + 2] != 0.0;
+  assert_true(touching > N / 2);
+  const GrainSet& g = s.grains();  // angular velocities, in memory order (the same in every run)
+  for (std::size_t j = 0; j < N; ++j) out.insert(out.end(), {double(g.id[j]), g.w[j][0], g.w[j][1], g.w[j][2]});
+  out.push_back(static_cast<double>(s.contact_list_builds()));
+  return out;
+}
+
+static void test_grains_one_two_three_threads(void**) {
+  const auto a = run_grains(1), b = run_grains(2), c = run_grains(3);
+  assert_true(a.back() >= 2);  // the list was rebuilt during the run
+  assert_int_equal(a.size(), b.size());
+  assert_int_equal(a.size(), c.size());
+  assert_memory_equal(a.data(), b.data(), a.size() * sizeof(double));
+  assert_memory_equal(a.data(), c.data(), a.size() * sizeof(double));
+}
+
+// balanced_first: for costs that are uneven (a CSR start array with rows of 0 ... 40 entries), the
+// parts are contiguous, cover [0, n) exactly once, and each holds its share of the total cost to
+// within one row (the largest row plus the per-item cost).
+static void test_balanced_split(void**) {
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<int> R(0, 40);
+  for (long long n : {0LL, 1LL, 7LL, 1000LL, 12345LL}) {
+    std::vector<long long> start(static_cast<std::size_t>(n) + 1, 0);
+    for (long long i = 0; i < n; ++i) start[i + 1] = start[i] + (i % 97 == 0 ? 0 : R(rng));
+    auto before = [&](long long i) { return start[static_cast<std::size_t>(i)]; };
+    const long long per_item = 3;
+    for (int parts : {1, 2, 3, 8}) {
+      long long prev = 0;
+      const double share = static_cast<double>(start[n] + per_item * n) / parts;
+      for (int t = 0; t < parts; ++t) {
+        const long long b = balanced_first(before, n, per_item, t, parts);
+        const long long e = balanced_first(before, n, per_item, t + 1, parts);
+        assert_int_equal(b, prev);  // contiguous, from 0
+        assert_true(e >= b);
+        const double cost = static_cast<double>(start[e] - start[b] + per_item * (e - b));
+        assert_true(std::abs(cost - share) <= 40 + per_item);
+        prev = e;
+      }
+      assert_int_equal(prev, n);  // up to n
+    }
+  }
+}
+
 int main() {
-  const CMUnitTest tests[] = {cmocka_unit_test(test_one_vs_two_threads)};
+  const CMUnitTest tests[] = {cmocka_unit_test(test_one_vs_two_threads), cmocka_unit_test(test_grains_one_two_three_threads),
+                              cmocka_unit_test(test_balanced_split)};
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
