@@ -365,7 +365,6 @@ void Solver::read_locked(const std::string& path) {
     wl.h.assign(n, 0.0);
     wl.P.assign(n, 0.0);
     wl.rho.assign(n, 0.0);
-    wl.vg.assign(n, Vec3::Zero());
   }
   if (h5_has(f.get(), "grains")) {
     H5Id g(H5Gopen2(f.get(), "grains", H5P_DEFAULT), H5Id::Group);

@@ -107,7 +107,7 @@ Index Solver::add_walls(std::size_t n, const double* x, const double* m, const d
   }
   const Index first = next_id_[2];
   grow(wl_.id, n, true);
-  for (auto* w : {&wl_.x, &wl_.u, &wl_.vg}) grow(*w, n, true);
+  for (auto* w : {&wl_.x, &wl_.u}) grow(*w, n, true);
   for (auto* w : {&wl_.m, &wl_.h, &wl_.P, &wl_.rho}) grow(*w, n, true);
   for (std::size_t i = 0; i < n; ++i) {
     wl_.id.push_back(next_id_[2]++);
@@ -117,7 +117,6 @@ Index Solver::add_walls(std::size_t n, const double* x, const double* m, const d
     wl_.h.push_back(0.0);
     wl_.P.push_back(0.0);
     wl_.rho.push_back(0.0);
-    wl_.vg.push_back(Vec3::Zero());
   }
   return first;
 }
@@ -222,7 +221,7 @@ std::size_t Solver::remove(Phase ph, std::size_t n, const Index* ids) {
     auto k = mark(wl_.id);
     removed = std::count(k.begin(), k.end(), 1);
     erase_marked(wl_.id, k); erase_marked(wl_.x, k); erase_marked(wl_.u, k); erase_marked(wl_.m, k);
-    erase_marked(wl_.h, k); erase_marked(wl_.P, k); erase_marked(wl_.rho, k); erase_marked(wl_.vg, k);
+    erase_marked(wl_.h, k); erase_marked(wl_.P, k); erase_marked(wl_.rho, k);
   }
   return removed;
 }

@@ -178,7 +178,6 @@ void Solver::stage_fluid_pack() {
     p.irho[s] = 1.0 / mdl_.rho0;
     p.pterm[s] = 0.0;
     if (static_cast<std::size_t>(p.order[s]) < nprimary) {
-      wl_.vg[w] = u;
       wl_.P[w] = 0.0;
       wl_.rho[w] = mdl_.rho0;
     }
@@ -310,9 +309,8 @@ void wall_loop(Solver& S, const Model& mdl, WallSet& wl, std::size_t nprimary, b
       p.vx[s] = vg[0];
       p.vy[s] = vg[1];
       p.vz[s] = vg[2];
-      const bool primary = static_cast<std::size_t>(p.order[s]) < nprimary;  // not an image
-      if (primary) wl.vg[w] = vg;
       if (!with_pressure) continue;
+      const bool primary = static_cast<std::size_t>(p.order[s]) < nprimary;  // not an image
       double Pw = sw > 0 ? (sp + g[0] * srx + g[1] * sry + g[2] * srz) / sw : 0.0;  // fixed wall: a_w = 0
       if (Pw < 0) Pw = 0;
       const double rw = rho0 * std::pow(Pw / B + 1.0, igam);

@@ -34,9 +34,9 @@ struct WallSet {
   std::vector<Vec3> x;      // fixed boundary particle positions
   std::vector<Vec3> u;      // prescribed wall velocity (no-slip partner is 2u - u_fluid)
   std::vector<double> m, h;
-  // derived each force evaluation (Adami et al. 2012 extrapolation)
+  // derived each force evaluation (Adami et al. 2012 extrapolation); the velocity the fluid sees,
+  // 2u - Shepard(u_fluid), lives only in the fluid pack's wall slots
   std::vector<double> P, rho;
-  std::vector<Vec3> vg;     // velocity the fluid sees: 2u - Shepard(u_fluid)
   std::size_t size() const { return id.size(); }
 };
 
