@@ -25,9 +25,11 @@ void Solver::pack_grains(GrainPacked& g, double range, bool natural) {
   const int nt = resolve_threads(mdl_.threads);
   const std::size_t n = gr_.size();
   g.natural = natural;
-  g.cand.clear();
-  for (std::size_t i = 0; i < n; ++i) g.cand.push_back({static_cast<std::int32_t>(i), {0, 0, 0}});
-  make_ghosts(gr_.x, box_, range, g.cand, false);
+  g.cand.resize(n);
+  const std::int64_t ni = static_cast<std::int64_t>(n);
+#pragma omp parallel for schedule(static) num_threads(threads_for(ni, nt))
+  for (std::int64_t i = 0; i < ni; ++i) g.cand[i] = {static_cast<std::int32_t>(i), {0, 0, 0}};
+  make_ghosts(gr_.x, box_, range, g.cand, false, nt);
   const std::size_t nc = g.cand.size();
   const Vec3 L = box_.length();
   auto pos_of = [&](std::size_t c) -> Vec3 { return image_position(gr_.x[g.cand[c].src], g.cand[c], L); };

@@ -41,7 +41,8 @@ class CellGrid {
  public:
   // Build from positions for interaction range 'range' with cells of range/reach; returns the
   // permutation (packed slot -> input index) in 'order'.
-  // nt: threads for the bounding box and the cell assignment (the counting sort is serial).
+  // nt: threads (the bounding box, the cell assignment and the counting sort; the same order for
+  // any count).
   void build(const std::vector<Vec3>& pos, double range, std::vector<std::int32_t>& order, int reach = 1, int nt = 1) {
     build_with(pos.size(), [&pos](std::size_t q) -> const Vec3& { return pos[q]; }, range, order, reach, nt);
   }
@@ -81,7 +82,7 @@ class CellGrid {
   double cell = 1.0, inv_cell = 1.0;
   int nx = 0, ny = 0, nz = 0;
   std::vector<std::int32_t> start;  // size ncells + 1
-  std::vector<std::int32_t> cell_of, fill_;  // scratch
+  std::vector<std::int32_t> cell_of, fill_;  // scratch (fill_: a row of cell offsets per thread)
 
  private:
   static inline int clampc(int c, int n) { return c < -1 ? -1 : (c > n ? n : c); }
@@ -147,16 +148,56 @@ void CellGrid::build_with(std::size_t n, PosAt&& pos_at, double range, std::vect
     k = std::min(std::max(k, 0), nz - 1);
     cell_of[q] = static_cast<std::int32_t>((static_cast<std::int64_t>(k) * ny + j) * nx + i);
   }
-  for (std::size_t q = 0; q < n; ++q) ++start[cell_of[q] + 1];
-  for (std::int64_t c = 0; c < nc; ++c) start[c + 1] += start[c];
   // stable counting sort
-  fill_.assign(start.begin(), start.end() - 1);
-  for (std::size_t q = 0; q < n; ++q) order[fill_[cell_of[q]]++] = static_cast<std::int32_t>(q);
+  if (nt < 2 || nc > 2 * ni) {
+    for (std::size_t q = 0; q < n; ++q) ++start[cell_of[q] + 1];
+    for (std::int64_t c = 0; c < nc; ++c) start[c + 1] += start[c];
+    fill_.assign(start.begin(), start.end() - 1);
+    for (std::size_t q = 0; q < n; ++q) order[fill_[cell_of[q]]++] = static_cast<std::int32_t>(q);
+    return;
+  }
+  // The same order from nt threads: thread t counts the cells of its contiguous chunk of points
+  // (row t of fill_); a cell's slots then hold chunk 0's points, then chunk 1's, ..., each in input
+  // order, as one thread would place them. The prefix runs over cell ranges, one per thread.
+  fill_.resize(static_cast<std::size_t>(nt) * static_cast<std::size_t>(nc));
+  std::int64_t part[65] = {0};
+  if (nt > 64) throw Error(Status::SPHDEM_ERR_INTERNAL, "cell grid: more than 64 threads");
+#pragma omp parallel num_threads(nt)
+  {
+    const int t = omp_thread(), T = omp_threads();
+    const std::int64_t q0 = ni * t / T, q1 = ni * (t + 1) / T;
+    std::int32_t* row = fill_.data() + static_cast<std::size_t>(t) * static_cast<std::size_t>(nc);
+    std::fill(row, row + nc, 0);
+    for (std::int64_t q = q0; q < q1; ++q) ++row[cell_of[q]];
+#pragma omp barrier
+    const std::int64_t c0 = nc * t / T, c1 = nc * (t + 1) / T;
+    std::int64_t sum = 0;
+    for (std::int64_t c = c0; c < c1; ++c)
+      for (int k = 0; k < T; ++k) sum += fill_[static_cast<std::size_t>(k) * nc + c];
+    part[t + 1] = sum;
+#pragma omp barrier
+#pragma omp single
+    for (int k = 0; k < T; ++k) part[k + 1] += part[k];
+    std::int64_t run = part[t];
+    for (std::int64_t c = c0; c < c1; ++c) {
+      start[c] = static_cast<std::int32_t>(run);
+      for (int k = 0; k < T; ++k) {
+        std::int32_t& f = fill_[static_cast<std::size_t>(k) * nc + c];
+        const std::int32_t cnt = f;
+        f = static_cast<std::int32_t>(run);
+        run += cnt;
+      }
+    }
+#pragma omp barrier
+    for (std::int64_t q = q0; q < q1; ++q) order[row[cell_of[q]]++] = static_cast<std::int32_t>(q);
+  }
+  start[nc] = static_cast<std::int32_t>(n);
 }
 
 // Periodic images: for each point within 'range' of a periodic face, one image per combination of
 // shifted axes. Throws if a periodic length is shorter than 'range' (one image would not suffice).
+// nt: threads (the images come out in the same order for any count).
 void make_ghosts(const std::vector<Vec3>& pos, const Box& box, double range,
-                 std::vector<PackSource>& out, bool walls);
+                 std::vector<PackSource>& out, bool walls, int nt = 1);
 
 }  // namespace sphdem

@@ -83,17 +83,28 @@ void Solver::stage_fluid_pack() {
   FluidPacked& p = fp_;
   const std::size_t nf = fl_.size(), nw = wl_.size();
   double hmax = 0;
-  for (std::size_t i = 0; i < nf; ++i) hmax = std::max(hmax, fl_.h[i]);
-  for (std::size_t w = 0; w < nw; ++w) hmax = std::max(hmax, wl_.h[w]);
+  const std::int64_t nfi = static_cast<std::int64_t>(nf), nwi = static_cast<std::int64_t>(nw);
+  // the owned particles and the walls as candidates (no shift), then their periodic images
+  if (p.cand.capacity() < nf + nw) p.cand.reserve(nf + nw + nf / 4);
+  p.cand.resize(nf + nw);
+#pragma omp parallel num_threads(threads_for(nfi + nwi, nt)) reduction(max : hmax)
+  {
+#pragma omp for schedule(static) nowait
+    for (std::int64_t i = 0; i < nfi; ++i) {
+      hmax = std::max(hmax, fl_.h[i]);
+      p.cand[i] = {static_cast<std::int32_t>(i), {0, 0, 0}};
+    }
+#pragma omp for schedule(static) nowait
+    for (std::int64_t w = 0; w < nwi; ++w) {
+      hmax = std::max(hmax, wl_.h[w]);
+      p.cand[nfi + w] = {-1 - static_cast<std::int32_t>(w), {0, 0, 0}};
+    }
+  }
   p.hmax = hmax;
   double range = 2.0 * hmax;
   if (eff_.coupling && mdl_.hc_constant) range = std::max(range, 2.0 * mdl_.hc);
-  p.cand.clear();
-  p.cand.reserve(nf + nw + nf / 4);
-  for (std::size_t i = 0; i < nf; ++i) p.cand.push_back({static_cast<std::int32_t>(i), {0, 0, 0}});
-  for (std::size_t w = 0; w < nw; ++w) p.cand.push_back({-1 - static_cast<std::int32_t>(w), {0, 0, 0}});
-  make_ghosts(fl_.x, box_, range, p.cand, false);
-  make_ghosts(wl_.x, box_, range, p.cand, true);
+  make_ghosts(fl_.x, box_, range, p.cand, false, nt);
+  make_ghosts(wl_.x, box_, range, p.cand, true, nt);
   const std::size_t nc = p.cand.size();
   const Vec3 L = box_.length();
   auto pos_of = [&](std::size_t c) -> Vec3 {
