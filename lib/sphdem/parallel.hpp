@@ -38,6 +38,21 @@ inline long long balanced_first(Prefix&& cost_before, long long n, long long per
   }
   return lo;
 }
+// The same split from per-item costs, when no prefix sum is at hand: bounds[0 .. parts] (bounds[t]
+// is balanced_first's part t), found in one serial pass (parts <= 64).
+template <class Cost>
+inline void split_by_cost(long long n, int parts, Cost&& cost, long long* bounds) {
+  long long total = 0;
+  for (long long i = 0; i < n; ++i) total += cost(i);
+  bounds[0] = 0;
+  long long acc = 0, i = 0;
+  for (int t = 1; t < parts; ++t) {
+    const long long target = static_cast<long long>(static_cast<double>(total) * t / parts);
+    while (i < n && acc < target) acc += cost(i++);
+    bounds[t] = i;
+  }
+  bounds[parts] = n;
+}
 inline int omp_thread() {
 #ifdef _OPENMP
   return omp_get_thread_num();

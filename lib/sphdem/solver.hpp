@@ -233,6 +233,9 @@ class Solver {
     // +inf for fluid slots, -1 for walls: the wall stages' filter (min cut-off), the coupling's mask
     std::vector<double> fcut;
     std::vector<double> apx, apy, apz;  // pressure + viscous acceleration (coupling)
+    // per owned particle: its neighbours in the last continuity pass (capped at 65535), the pair
+    // loops' estimate of its work for their split between threads (results do not depend on it)
+    std::vector<std::uint16_t> ncnt;
     std::vector<std::int32_t> src;  // owned index or -1 - wall index
     std::vector<std::int32_t> owned_slot;  // packed slot of each owned particle
     std::vector<std::int32_t> wall_slots;  // packed slots of the walls (and images) near the fluid

@@ -360,15 +360,23 @@ void continuity_loop(Solver& S, const int nt, const double dt) {
   auto& p = S.fp_;
   FluidSet& fl = S.fluid_mut();
   const std::int64_t n = static_cast<std::int64_t>(fl.size());
+  // Contiguous ranges of particles of near-equal work, so that each thread keeps working on the
+  // same particles (and their masks) in both passes and in the next steps. The work of a particle:
+  // its candidates (the filter, 8 per mask byte) and, about 3.5 times as costly each, its
+  // neighbours (the pair terms), counted in this pass for the momentum pass and the next step's
+  // split (candidates alone gave one thread 60 % of a dam break's pair work: the particles first
+  // in cell order, at the bottom, have more neighbours per candidate than those at the surface).
+  if (p.ncnt.size() != static_cast<std::size_t>(n)) p.ncnt.assign(static_cast<std::size_t>(n), 0);
+  std::uint16_t* __restrict NC = p.ncnt.data();
+  const std::int64_t* __restrict at = p.cmask_at.data();
+  long long bounds[65];
+  if (nt > 64) throw Error(Status::SPHDEM_ERR_INTERNAL, "continuity: more than 64 threads");
 #pragma omp parallel num_threads(nt)
   {
     NeighbourScratch& nb = S.scratch(omp_thread());
-    // contiguous ranges of equal candidate counts (the masks' sizes): the momentum pass takes the
-    // same ranges, so each thread reads back the masks and the particles it wrote
-    const std::int64_t* __restrict at = p.cmask_at.data();
-    auto before = [at](long long q) { return at[q]; };
-    const std::int64_t a0 = balanced_first(before, n, kQueryCost, omp_thread(), omp_threads());
-    const std::int64_t a1 = balanced_first(before, n, kQueryCost, omp_thread() + 1, omp_threads());
+#pragma omp single
+    split_by_cost(n, omp_threads(), [&](long long a) { return 16 * (at[a + 1] - at[a]) + 7 * NC[a] + kQueryCost; }, bounds);
+    const std::int64_t a0 = bounds[omp_thread()], a1 = bounds[omp_thread() + 1];
     for (std::int64_t a = a0; a < a1; ++a) {
       const std::int32_t ka = p.owned_slot[a];
       const double xa = p.x[ka], ya = p.y[ka], za = p.z[ka], iha = p.ih[ka], ha4 = p.hh4[ka];
@@ -378,6 +386,7 @@ void continuity_loop(Solver& S, const int nt, const double dt) {
                                         return filter_range(p.x.data(), p.y.data(), p.z.data(), p.hh4.data(), b, e, xa,
                                                             ya, za, ha4, out, n, wr);
                                       });
+      NC[a] = static_cast<std::uint16_t>(std::min(cnt, 65535));
       const std::int32_t* __restrict idx = nb.idx.data();
       const double *__restrict X = p.x.data(), *__restrict Y = p.y.data(), *__restrict Z = p.z.data();
       const double *__restrict VX = p.vx.data(), *__restrict VY = p.vy.data(), *__restrict VZ = p.vz.data();
@@ -432,13 +441,16 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum) {
   if (p.cmask_epoch != p.epoch)
     throw Error(Status::SPHDEM_ERR_INTERNAL, "momentum stage without the continuity stage's neighbour masks");
   long long neigh = 0;
+  // split by the neighbour counts the continuity pass just took (see there)
+  const std::uint16_t* __restrict NC = p.ncnt.data();
+  long long bounds[65];
+  if (nt > 64) throw Error(Status::SPHDEM_ERR_INTERNAL, "momentum: more than 64 threads");
 #pragma omp parallel num_threads(nt) reduction(+ : neigh)
   {
     NeighbourScratch& nb = S.scratch(omp_thread());
-    const std::int64_t* __restrict at = p.cmask_at.data();  // (the continuity pass's ranges)
-    auto before = [at](long long q) { return at[q]; };
-    const std::int64_t a0 = balanced_first(before, n, kQueryCost, omp_thread(), omp_threads());
-    const std::int64_t a1 = balanced_first(before, n, kQueryCost, omp_thread() + 1, omp_threads());
+#pragma omp single
+    split_by_cost(n, omp_threads(), [&](long long a) { return NC[a] + kQueryCost; }, bounds);
+    const std::int64_t a0 = bounds[omp_thread()], a1 = bounds[omp_thread() + 1];
     for (std::int64_t a = a0; a < a1; ++a) {
       const std::int32_t ka = p.owned_slot[a];
       const double xa = p.x[ka], ya = p.y[ka], za = p.z[ka], ha = p.h[ka], iha = p.ih[ka], ha4 = p.hh4[ka];
