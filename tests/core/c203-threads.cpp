@@ -43,16 +43,9 @@ static std::vector<double> run_grains(int threads) {
   Solver s;
   auto& p = s.params();
   const double d = 1e-3, L = 16 * d;
-  p.set_vector("constant/domain/min", Vec3(0, 0, 0));
-  p.set_vector("constant/domain/max", Vec3(L, L, 20 * d));
-  p.set_words("constant/domain/periodic", {"x", "y"});
-  p.set_words("constant/physicsProperties/effects", {"grains", "contacts", "friction", "rollingResistance", "gravity"});
-  p.set_real("constant/physicsProperties/contacts/stiffness", 50.0);
-  p.set_real("constant/physicsProperties/contacts/restitution", 0.5);
+  testscene::grain_column(s, L, 20 * d, {"grains", "contacts", "friction", "rollingResistance", "gravity"}, 0.5);
   p.set_real("constant/physicsProperties/contacts/friction/coefficient", 0.5);
   p.set_real("constant/physicsProperties/contacts/rollingResistance/coefficient", 0.1);
-  p.set_vector("constant/physicsProperties/contacts/planes/floor/point", Vec3(0, 0, 0));
-  p.set_vector("constant/physicsProperties/contacts/planes/floor/normal", Vec3(0, 0, 1));
   p.set_integer("system/sphSchemes/parallel/threads", threads);
   p.set_integer("system/sphSchemes/parallel/sortInterval", 7);
   p.set_bool("system/controlDict/adjustTimeStep", false);

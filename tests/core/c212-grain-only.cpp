@@ -5,22 +5,15 @@
 #include <random>
 
 #include "cmocka_cxx.hpp"
+#include "core/scene_core.hpp"
 #include "sphdem/solver.hpp"
 
 using namespace sphdem;
 
 static void test_settling_pile(void**) {
   Solver s;
-  auto& p = s.params();
   const double d = 1e-3, L = 10 * d;
-  p.set_vector("constant/domain/min", Vec3(0, 0, 0));
-  p.set_vector("constant/domain/max", Vec3(L, L, 20 * d));
-  p.set_words("constant/domain/periodic", {"x", "y"});
-  p.set_words("constant/physicsProperties/effects", {"grains", "contacts", "gravity"});
-  p.set_real("constant/physicsProperties/contacts/stiffness", 50.0);
-  p.set_real("constant/physicsProperties/contacts/restitution", 0.3);
-  p.set_vector("constant/physicsProperties/contacts/planes/floor/point", Vec3(0, 0, 0));
-  p.set_vector("constant/physicsProperties/contacts/planes/floor/normal", Vec3(0, 0, 1));
+  testscene::grain_column(s, L, 20 * d, {"grains", "contacts", "gravity"}, 0.3);
   std::mt19937 rng(9);
   std::uniform_real_distribution<double> U(-0.04, 0.04);
   std::vector<double> x;

@@ -2,6 +2,8 @@
 #pragma once
 #include <cmath>
 #include <random>
+#include <string>
+#include <vector>
 
 #include "sphdem/solver.hpp"
 
@@ -29,6 +31,19 @@ inline void periodic_fluid(Solver& s, int N, double amp_v, unsigned seed, double
         m.push_back(1000.0 * D * D * D);
       }
   s.add_fluid(m.size(), x.data(), v.data(), m.data(), nullptr);
+}
+// A column L x L (periodic in x and y) by H tall with a floor plane at z = 0, for grains with the
+// given effects and a linear contact of stiffness 50 N/m and restitution e.
+inline void grain_column(Solver& s, double L, double H, const std::vector<std::string>& effects, double e) {
+  auto& p = s.params();
+  p.set_vector("constant/domain/min", Vec3(0, 0, 0));
+  p.set_vector("constant/domain/max", Vec3(L, L, H));
+  p.set_words("constant/domain/periodic", {"x", "y"});
+  p.set_words("constant/physicsProperties/effects", effects);
+  p.set_real("constant/physicsProperties/contacts/stiffness", 50.0);
+  p.set_real("constant/physicsProperties/contacts/restitution", e);
+  p.set_vector("constant/physicsProperties/contacts/planes/floor/point", Vec3(0, 0, 0));
+  p.set_vector("constant/physicsProperties/contacts/planes/floor/normal", Vec3(0, 0, 1));
 }
 // n grains at random in the 1 cm periodic box (some overlapping, some on the periodic faces),
 // diameters 0.2 ... 0.4 mm, random velocities up to 0.025 m/s, rho_p = 2500
