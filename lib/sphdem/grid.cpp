@@ -34,10 +34,9 @@ void make_ghosts(const std::vector<Vec3>& pos, const Box& box, double range,
   // Two passes over the same contiguous chunks of points, one per thread: the images' count, then
   // the images written from each chunk's offset, in the order one thread writes them.
   const std::int64_t n = static_cast<std::int64_t>(pos.size());
-  const int T = threads_for(n, nt);
-  std::int64_t counts[65] = {0};
+  const int T = team_for_split(threads_for(n, nt));
+  std::int64_t counts[kMaxTeam + 1] = {0};
   const std::size_t first = out.size();
-  if (T > 64) throw Error(Status::SPHDEM_ERR_INTERNAL, "make_ghosts: more than 64 threads");
 #pragma omp parallel num_threads(T)
   {
     const int t = omp_thread(), nth = omp_threads();

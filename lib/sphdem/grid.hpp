@@ -159,9 +159,9 @@ void CellGrid::build_with(std::size_t n, PosAt&& pos_at, double range, std::vect
   // The same order from nt threads: thread t counts the cells of its contiguous chunk of points
   // (row t of fill_); a cell's slots then hold chunk 0's points, then chunk 1's, ..., each in input
   // order, as one thread would place them. The prefix runs over cell ranges, one per thread.
+  nt = team_for_split(nt);
   fill_.resize(static_cast<std::size_t>(nt) * static_cast<std::size_t>(nc));
-  std::int64_t part[65] = {0};
-  if (nt > 64) throw Error(Status::SPHDEM_ERR_INTERNAL, "cell grid: more than 64 threads");
+  std::int64_t part[kMaxTeam + 1] = {0};
 #pragma omp parallel num_threads(nt)
   {
     const int t = omp_thread(), T = omp_threads();

@@ -19,6 +19,10 @@ inline int resolve_threads(int requested) {
 // 10k grains ran its light loops on one thread while the other waited: 2 threads were no faster
 // than one.)
 inline int threads_for(long long n, int nt) { return n < 2048 ? 1 : nt; }
+// The most threads a loop with a fixed-size table of per-thread parts uses (the work splits, the
+// packs' two-pass fills): a larger request runs such loops on this many threads.
+constexpr int kMaxTeam = 64;
+inline int team_for_split(int nt) { return nt < kMaxTeam ? nt : kMaxTeam; }
 // The first item of part `part` of `parts` contiguous ranges of items [0, n) with equal shares of
 // work, where items [0, i) cost cost_before(i) (a non-decreasing prefix sum, such as a CSR start
 // array) plus per_item each. The pair loops split their particles so instead of handing out
@@ -39,7 +43,7 @@ inline long long balanced_first(Prefix&& cost_before, long long n, long long per
   return lo;
 }
 // The same split from per-item costs, when no prefix sum is at hand: bounds[0 .. parts] (bounds[t]
-// is balanced_first's part t), found in one serial pass (parts <= 64).
+// is balanced_first's part t), found in one serial pass (parts <= kMaxTeam).
 template <class Cost>
 inline void split_by_cost(long long n, int parts, Cost&& cost, long long* bounds) {
   long long total = 0;

@@ -934,7 +934,6 @@ struct CopyBatch {
   std::size_t count = 0, bytes = 0;
   int nt = 1;
   explicit CopyBatch(int threads) : nt(threads) {}
-  ~CopyBatch() { run(); }
   CopyBatch(const CopyBatch&) = delete;
   CopyBatch& operator=(const CopyBatch&) = delete;
   template <class T>

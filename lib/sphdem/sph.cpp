@@ -21,8 +21,8 @@
 namespace sphdem {
 
 namespace {
-// The work of one neighbour query besides its candidates, in mask bytes (8 candidates each): the
-// cell ranges it visits and its own particle's data (the pair loops' split between threads).
+// The work of one neighbour query besides its candidates and neighbours (the cell ranges it visits,
+// its own particle's data), added to each particle's cost in the pair loops' splits between threads.
 constexpr long long kQueryCost = 8;
 inline double powi7(double x) {
   const double x2 = x * x, x4 = x2 * x2;
@@ -369,9 +369,8 @@ void continuity_loop(Solver& S, const int nt, const double dt) {
   if (p.ncnt.size() != static_cast<std::size_t>(n)) p.ncnt.assign(static_cast<std::size_t>(n), 0);
   std::uint16_t* __restrict NC = p.ncnt.data();
   const std::int64_t* __restrict at = p.cmask_at.data();
-  long long bounds[65];
-  if (nt > 64) throw Error(Status::SPHDEM_ERR_INTERNAL, "continuity: more than 64 threads");
-#pragma omp parallel num_threads(nt)
+  long long bounds[kMaxTeam + 1];
+#pragma omp parallel num_threads(team_for_split(nt))
   {
     NeighbourScratch& nb = S.scratch(omp_thread());
 #pragma omp single
@@ -443,9 +442,8 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum) {
   long long neigh = 0;
   // split by the neighbour counts the continuity pass just took (see there)
   const std::uint16_t* __restrict NC = p.ncnt.data();
-  long long bounds[65];
-  if (nt > 64) throw Error(Status::SPHDEM_ERR_INTERNAL, "momentum: more than 64 threads");
-#pragma omp parallel num_threads(nt) reduction(+ : neigh)
+  long long bounds[kMaxTeam + 1];
+#pragma omp parallel num_threads(team_for_split(nt)) reduction(+ : neigh)
   {
     NeighbourScratch& nb = S.scratch(omp_thread());
 #pragma omp single
