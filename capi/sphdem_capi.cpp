@@ -430,7 +430,8 @@ int sphdem_info_get(const sphdem_solver* s, const char* key, double* values, int
     else if (k == "lost/fluid") v = {static_cast<double>(c.lost(sphdem::Phase::Fluid))};
     else if (k == "lost/grains") v = {static_cast<double>(c.lost(sphdem::Phase::Grain))};
     else if (k == "contactListBuilds") v = {static_cast<double>(c.contact_list_builds())};
-    else throw Error(Status::SPHDEM_ERR_UNKNOWN_KEY, "sphdem_info_get: unknown key '" + k + "' (time step dt meanNeighbours kineticEnergy/fluid kineticEnergy/grains momentum/fluid momentum/grains lost/fluid lost/grains contactListBuilds)");
+    else if (k == "neighbourBuilds") v = {static_cast<double>(c.fluid_pack_builds())};
+    else throw Error(Status::SPHDEM_ERR_UNKNOWN_KEY, "sphdem_info_get: unknown key '" + k + "' (time step dt meanNeighbours kineticEnergy/fluid kineticEnergy/grains momentum/fluid momentum/grains lost/fluid lost/grains contactListBuilds neighbourBuilds)");
     const int64_t n = static_cast<int64_t>(v.size());
     if (needed) *needed = n;
     if (!values) { if (!needed) throw Error(Status::SPHDEM_ERR_NULL, "sphdem_info_get: values and needed are both NULL"); return; }

@@ -76,6 +76,12 @@ sphdem_core_test(c213-effects)
 sphdem_core_test(c214-dem-models)
 sphdem_core_test(c216-contact-list)
 sphdem_core_test(c215-coupling-models)
+# (through the ABI: whole runs compared, as a host sees them)
+add_executable(c217-neighbour-reuse core/c217-neighbour-reuse.cpp)
+target_link_libraries(c217-neighbour-reuse PRIVATE sphdem::sphdem CMocka::CMocka)
+target_include_directories(c217-neighbour-reuse PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+add_test(NAME c217-neighbour-reuse COMMAND c217-neighbour-reuse)
+set_tests_properties(c217-neighbour-reuse PROPERTIES LABELS core TIMEOUT ${SPHDEM_TIMEOUT_CORE} PROCESSORS 2)
 
 sphdem_validation_test(v300-hydrostatic)
 sphdem_validation_test(v301-poiseuille)
@@ -103,8 +109,12 @@ add_subdirectory(python)
 set(SPHDEM_CASE_ENV "SPHDEM_BIN=${PROJECT_BINARY_DIR}/bin;SPHDEM_CASES=${PROJECT_SOURCE_DIR}/cases")
 add_test(NAME case-bad-inputs COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/case/bad_inputs.sh ${CMAKE_CURRENT_BINARY_DIR}/casework)
 add_test(NAME case-restart COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/case/restart.sh ${CMAKE_CURRENT_BINARY_DIR}/casework singleParticleSedimentation 0.004 0.0025)
-set_tests_properties(case-bad-inputs case-restart PROPERTIES LABELS case ENVIRONMENT "${SPHDEM_CASE_ENV}" TIMEOUT 300)
-set_tests_properties(case-restart PROPERTIES PROCESSORS 1)
+# a fluid-only case: its neighbour structure is reused across steps (neighbourSkin), and rebuilt after
+# each write so that a restart continues the same sums
+add_test(NAME case-restart-fluid COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/case/restart.sh ${CMAKE_CURRENT_BINARY_DIR}/casework damBreak 0.02 0.01
+         system/seedDict:fluid/spacing=0.0075)
+set_tests_properties(case-bad-inputs case-restart case-restart-fluid PROPERTIES LABELS case ENVIRONMENT "${SPHDEM_CASE_ENV}" TIMEOUT 300)
+set_tests_properties(case-restart case-restart-fluid PROPERTIES PROCESSORS 1)
 # The keyword reference is generated from the declarations: the committed copy must not drift.
 add_test(NAME case-keyword-reference
   COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:sphdemKeywords> -DREF=${PROJECT_SOURCE_DIR}/utilities/KEYWORDS.md

@@ -139,7 +139,9 @@ inline int replay_range(const std::uint8_t*& rd, std::int32_t b, std::int32_t e,
 // candidates wanted and -1 for the others filters by the query's own support and by kind at once.
 // rec(m) receives the kept bits of each block of 8 candidates, the last one of the range shorter
 // (see MaskWriter).
-template <bool ExcludeZero = true, bool MinCut = false, class Rec = NoRecord>
+// ConstCut: the cut-off is ha4 for every candidate (one smoothing length; hh4 is not read and may
+// be null).
+template <bool ExcludeZero = true, bool MinCut = false, bool ConstCut = false, class Rec = NoRecord>
 inline int filter_range(const double* __restrict x, const double* __restrict y, const double* __restrict z,
                         const double* __restrict hh4, std::int32_t b, std::int32_t e, double xa, double ya,
                         double za, double ha4, std::int32_t* __restrict out, int n, Rec&& rec = Rec()) {
@@ -153,7 +155,7 @@ inline int filter_range(const double* __restrict x, const double* __restrict y, 
     const __m512d dy = _mm512_sub_pd(vya, _mm512_loadu_pd(y + k));
     const __m512d dz = _mm512_sub_pd(vza, _mm512_loadu_pd(z + k));
     const __m512d r2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
-    const __m512d c = detail::cut<MinCut>(vh, _mm512_loadu_pd(hh4 + k));
+    const __m512d c = ConstCut ? vh : detail::cut<MinCut>(vh, _mm512_loadu_pd(hh4 + k));
     const __mmask8 m = ExcludeZero ? (_mm512_cmp_pd_mask(r2, c, _CMP_LT_OQ) & _mm512_cmp_pd_mask(r2, zero, _CMP_GT_OQ))
                                    : _mm512_cmp_pd_mask(r2, c, _CMP_LT_OQ);
     rec(static_cast<unsigned>(m));
@@ -169,7 +171,7 @@ inline int filter_range(const double* __restrict x, const double* __restrict y, 
     const __m512d dy = _mm512_sub_pd(vya, _mm512_maskz_loadu_pd(lm, y + k));
     const __m512d dz = _mm512_sub_pd(vza, _mm512_maskz_loadu_pd(lm, z + k));
     const __m512d r2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
-    const __m512d c = detail::cut<MinCut>(vh, _mm512_maskz_loadu_pd(lm, hh4 + k));
+    const __m512d c = ConstCut ? vh : detail::cut<MinCut>(vh, _mm512_maskz_loadu_pd(lm, hh4 + k));
     const __mmask8 m = ExcludeZero ? (_mm512_mask_cmp_pd_mask(lm, r2, c, _CMP_LT_OQ) & _mm512_cmp_pd_mask(r2, zero, _CMP_GT_OQ))
                                    : _mm512_mask_cmp_pd_mask(lm, r2, c, _CMP_LT_OQ);
     rec(static_cast<unsigned>(m));
@@ -185,8 +187,8 @@ inline int filter_range(const double* __restrict x, const double* __restrict y, 
   for (; k + 8 <= e; k += 8) {
     const __m256d r2a = detail::r2_4(vxa, vya, vza, x + k, y + k, z + k);
     const __m256d r2b = detail::r2_4(vxa, vya, vza, x + k + 4, y + k + 4, z + k + 4);
-    const __m256d ca = detail::cut<MinCut>(vh, _mm256_loadu_pd(hh4 + k));
-    const __m256d cb = detail::cut<MinCut>(vh, _mm256_loadu_pd(hh4 + k + 4));
+    const __m256d ca = ConstCut ? vh : detail::cut<MinCut>(vh, _mm256_loadu_pd(hh4 + k));
+    const __m256d cb = ConstCut ? vh : detail::cut<MinCut>(vh, _mm256_loadu_pd(hh4 + k + 4));
     const unsigned m = detail::keep8<ExcludeZero>(r2a, r2b, ca, cb);
     rec(m);
     n = detail::compress8(m, k, out, n);
@@ -197,8 +199,8 @@ inline int filter_range(const double* __restrict x, const double* __restrict y, 
     const __m256i la = detail::lanes(rem, 0), lb = detail::lanes(rem, 4);
     const __m256d r2a = detail::r2_4m(vxa, vya, vza, x + k, y + k, z + k, la);
     const __m256d r2b = detail::r2_4m(vxa, vya, vza, x + k + 4, y + k + 4, z + k + 4, lb);
-    const __m256d ca = detail::cut<MinCut>(vh, _mm256_maskload_pd(hh4 + k, la));
-    const __m256d cb = detail::cut<MinCut>(vh, _mm256_maskload_pd(hh4 + k + 4, lb));
+    const __m256d ca = ConstCut ? vh : detail::cut<MinCut>(vh, _mm256_maskload_pd(hh4 + k, la));
+    const __m256d cb = ConstCut ? vh : detail::cut<MinCut>(vh, _mm256_maskload_pd(hh4 + k + 4, lb));
     const unsigned m = detail::keep8<ExcludeZero>(r2a, r2b, ca, cb) & detail::tail_bits(rem);
     rec(m);
     n = detail::compress8(m, k, out, n);
@@ -211,7 +213,7 @@ inline int filter_range(const double* __restrict x, const double* __restrict y, 
     for (std::int32_t l = k; l < kend; ++l) {
       const double dx = xa - x[l], dy = ya - y[l], dz = za - z[l];
       const double r2 = dx * dx + dy * dy + dz * dz;
-      const double c = MinCut ? (ha4 < hh4[l] ? ha4 : hh4[l]) : (ha4 > hh4[l] ? ha4 : hh4[l]);
+      const double c = ConstCut ? ha4 : MinCut ? (ha4 < hh4[l] ? ha4 : hh4[l]) : (ha4 > hh4[l] ? ha4 : hh4[l]);
       const unsigned keep = ExcludeZero ? ((r2 < c) & (r2 > 0.0)) : (r2 < c);
       m |= keep << (l - k);
       out[n] = l;

@@ -65,6 +65,18 @@ class CellGrid {
     if (nx == 0) return;
     int i, j, k;
     coords(p, i, j, k);
+    for_ranges_ijk(i, j, k, f);
+  }
+  // The same ranges around cell c (an entry of cell_of: the cell of a point when the grid was built,
+  // whichever way it has moved since).
+  template <class Fn>
+  inline void for_ranges_cell(std::int32_t c, Fn&& f) const {
+    if (nx == 0) return;
+    const int i = c % nx, j = (c / nx) % ny, k = c / (nx * ny);
+    for_ranges_ijk(i, j, k, f);
+  }
+  template <class Fn>
+  inline void for_ranges_ijk(int i, int j, int k, Fn&& f) const {
     const int i0 = std::max(i - reach, 0), i1 = std::min(i + reach, nx - 1);
     if (i0 > i1) return;
     const int k0 = std::max(k - reach, 0), k1 = std::min(k + reach, nz - 1);
@@ -82,7 +94,9 @@ class CellGrid {
   double cell = 1.0, inv_cell = 1.0;
   int nx = 0, ny = 0, nz = 0;
   std::vector<std::int32_t> start;  // size ncells + 1
-  std::vector<std::int32_t> cell_of, fill_;  // scratch (fill_: a row of cell offsets per thread)
+  // cell_of: per input point, its cell (kept until the next build); fill_: scratch, a row of cell
+  // offsets per thread
+  std::vector<std::int32_t> cell_of, fill_;
 
  private:
   static inline int clampc(int c, int n) { return c < -1 ? -1 : (c > n ? n : c); }

@@ -81,6 +81,7 @@ void write_xdmf(const std::string& h5path, double t, std::size_t nf, std::size_t
 void Solver::write(const std::string& path) const {
   const std::string tmp = path + ".tmp";
   const_cast<Solver*>(this)->springs_to_hist();  // where the contact list holds the springs
+  ++fluid_gen_;  // the next step rebuilds the fluid's neighbour structure, as a restart from this file does
   // The file is built in memory (HDF5's core driver without a backing store) and its bytes are
   // written by us: HDF5 never meets a full or read-only disk (its close of a file whose writes
   // failed leaves a broken entry that crashes the process at exit), and every disk error is
@@ -443,6 +444,7 @@ void Solver::read_locked(const std::string& path) {
   springs_hot_ = false;  // the file's springs are the only ones
   hist_mirrored_ = false;
   ++grain_gen_;
+  ++fluid_gen_;
   auto next = [](const std::vector<Index>& id) { Index m = -1; for (auto i : id) m = std::max(m, i); return m + 1; };
   next_id_[0] = next(fl_.id);
   next_id_[1] = next(gr_.id);

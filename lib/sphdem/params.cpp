@@ -280,6 +280,11 @@ std::vector<ParamSpec> build_specs() {
                 "SPH smoothing kernel (support 2h)"));
   v.push_back(R("system/sphSchemes/hFactor", D0, "-", "1.5", 0, kInf, "fluid",
                 "smoothing length h = hFactor (m/rho)^(1/3)", true));
+  v.push_back(W("system/sphSchemes/smoothingLength", "variable", {"variable", "constant"}, "fluid",
+                "variable: h = hFactor (m/rho)^(1/3) from each step's density, with the grad-h term Omega "
+                "(physics.md); constant: one h = hFactor (m/rho_0)^(1/3) for every fluid and wall particle, "
+                "fixed for the run, Omega = 1 (the constant h of LIGGGHTS's SPH; particles of one mass; not "
+                "with coupling, whose h grows where eps < 1)"));
   v.push_back(R("system/sphSchemes/viscosityEta", D0, "-", "0.01", 0, kInf, "viscosity",
                 "regularisation eta^2 = viscosityEta h^2 in the viscous operators", true));
   v.push_back(R("system/sphSchemes/timeStep/viscous", D0, "-", "0.125", 0, kInf, "viscosity",
@@ -309,6 +314,11 @@ std::vector<ParamSpec> build_specs() {
   v.push_back(R("system/sphSchemes/parallel/contactSkin", D0, "-", "0.1", 0, 10, "contacts",
                 "the grains' contact list holds the pairs closer than r_i + r_j + contactSkin d_max and is "
                 "rebuilt once a grain has moved by half that skin (0: searched every step)"));
+  v.push_back(R("system/sphSchemes/parallel/neighbourSkin", D0, "-", "0.05", 0, 1, "fluid",
+                "the fluid's neighbour structure holds the pairs closer than 2 h_max (1 + neighbourSkin) and "
+                "is reused until the particles may have moved, or h grown, by half that skin (a bound from "
+                "the largest speed and h growth of each step; rebuilt after a re-sort, a periodic wrap or a "
+                "change of the particles; 0, and every step with coupling: searched every step)"));
   v.push_back(I("system/sphSchemes/parallel/sortInterval", "20", 1, 1e9, "core",
                 "re-sort particles in cell order every this many steps (memory locality)"));
   // ---- system/controlDict: the run ------------------------------------------------------------

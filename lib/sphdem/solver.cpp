@@ -72,7 +72,10 @@ Index Solver::add_fluid(std::size_t n, const double* x, const double* v, const d
     if (!(m[i] > 0) || !std::isfinite(m[i])) throw Error(Status::SPHDEM_ERR_RANGE, "fluid particle " + std::to_string(i) + ": mass must be positive");
     if (rho && (!(rho[i] > 0) || !std::isfinite(rho[i]))) throw Error(Status::SPHDEM_ERR_RANGE, "fluid particle " + std::to_string(i) + ": density must be positive");
   }
+  if (state_ == State::Initialized && eff_.fluid && mdl_.h_const)
+    for (std::size_t i = 0; i < n; ++i) check_constant_h(hfac_of(m[i]), "fluid particle " + std::to_string(i));
   const Index first = next_id_[0];
+  ++fluid_gen_;
   grow(fl_.id, n, true);
   for (auto* w : {&fl_.x, &fl_.v, &fl_.a}) grow(*w, n, true);
   for (auto* w : {&fl_.m, &fl_.rho, &fl_.drho, &fl_.h, &fl_.P, &fl_.omega}) grow(*w, n, true);
@@ -86,7 +89,7 @@ Index Solver::add_fluid(std::size_t n, const double* x, const double* v, const d
     fl_.m.push_back(m[i]);
     fl_.rho.push_back(rho ? rho[i] : rho0);
     fl_.drho.push_back(0.0);
-    fl_.h.push_back(0.0);
+    fl_.h.push_back(state_ == State::Initialized && mdl_.h_const ? mdl_.h_uniform : 0.0);
     fl_.P.push_back(0.0);
     fl_.omega.push_back(1.0);
     if (!fl_.eps.empty()) fl_.eps.push_back(1.0);
@@ -105,7 +108,11 @@ Index Solver::add_walls(std::size_t n, const double* x, const double* m, const d
     if (!finite3(x + 3 * i)) throw Error(Status::SPHDEM_ERR_RANGE, "wall particle " + std::to_string(i) + ": position is not finite");
     if (!(m[i] > 0) || !std::isfinite(m[i])) throw Error(Status::SPHDEM_ERR_RANGE, "wall particle " + std::to_string(i) + ": mass must be positive");
   }
+  const bool after_init = state_ == State::Initialized && eff_.fluid;
+  if (after_init && mdl_.h_const)
+    for (std::size_t i = 0; i < n; ++i) check_constant_h(hfac_of(m[i]), "wall particle " + std::to_string(i));
   const Index first = next_id_[2];
+  ++fluid_gen_;
   grow(wl_.id, n, true);
   for (auto* w : {&wl_.x, &wl_.u}) grow(*w, n, true);
   for (auto* w : {&wl_.m, &wl_.h, &wl_.P, &wl_.rho}) grow(*w, n, true);
@@ -114,7 +121,7 @@ Index Solver::add_walls(std::size_t n, const double* x, const double* m, const d
     wl_.x.emplace_back(x[3 * i], x[3 * i + 1], x[3 * i + 2]);
     wl_.u.push_back(u ? Vec3(u[3 * i], u[3 * i + 1], u[3 * i + 2]) : Vec3::Zero());
     wl_.m.push_back(m[i]);
-    wl_.h.push_back(0.0);
+    wl_.h.push_back(after_init ? (mdl_.h_const ? mdl_.h_uniform : hfac_of(m[i])) : 0.0);  // (initialize sets those added before it)
     wl_.P.push_back(0.0);
     wl_.rho.push_back(0.0);
   }
@@ -198,6 +205,7 @@ std::size_t Solver::remove(Phase ph, std::size_t n, const Index* ids) {
   };
   std::size_t removed = 0;
   complete_backup();  // (lost particles are removed during a step)
+  if (ph != Phase::Grain) ++fluid_gen_;
   if (ph == Phase::Fluid) {
     auto k = mark(fl_.id);
     removed = std::count(k.begin(), k.end(), 1);
@@ -306,6 +314,8 @@ void Solver::resolve_model() {
   m.threads = static_cast<int>(p.integer("system/sphSchemes/parallel/threads"));
   m.sort_interval = static_cast<int>(p.integer("system/sphSchemes/parallel/sortInterval"));
   m.contact_skin = p.real("system/sphSchemes/parallel/contactSkin");
+  // (the coupling's passes search the fluid pack with their own cut-offs every step)
+  m.fluid_skin = eff_.coupling ? 0.0 : p.real("system/sphSchemes/parallel/neighbourSkin");
   if (eff_.gravity) m.g = p.vector("constant/g/value"); else m.g = Vec3::Zero();
   if (eff_.fluid) {
     m.kernel = p.word("system/sphSchemes/kernel") == "cubicSpline" ? KernelType::CubicSpline : KernelType::WendlandC2;
@@ -314,6 +324,11 @@ void Solver::resolve_model() {
     m.gamma = p.real("constant/transportProperties/gamma");
     m.B = m.rho0 * m.cs * m.cs / m.gamma;
     m.hfac = p.real("system/sphSchemes/hFactor");
+    m.h_const = p.word("system/sphSchemes/smoothingLength") == "constant";
+    if (m.h_const && eff_.coupling)
+      throw Error(Status::SPHDEM_ERR_INPUT, p.get("system/sphSchemes/smoothingLength").origin +
+                                                ": keyword 'smoothingLength': constant is not available with coupling (the "
+                                                "coupled fluid's h grows where the porosity is below 1): use variable");
     m.maxCo = p.real("system/controlDict/maxCo");
     m.k_force = p.real("system/sphSchemes/timeStep/force");
     m.nu = p.real("constant/transportProperties/nu");
@@ -413,15 +428,44 @@ void Solver::resolve_model() {
   mdl_ = m;
 }
 
+// smoothingLength constant: h = hFactor (m/rho_0)^(1/3) of every fluid and wall particle, which must
+// be one value (particles of one mass); held for the run, with Omega = 1.
+void Solver::set_constant_h() {
+  mdl_.h_uniform = 0;
+  const std::size_t nf = fl_.size();
+  for (std::size_t i = 0; i < nf + wl_.size(); ++i) {
+    const double h = hfac_of(i < nf ? fl_.m[i] : wl_.m[i - nf]);
+    if (i == 0) mdl_.h_uniform = h;
+    check_constant_h(h, i < nf ? "fluid particle id " + std::to_string(fl_.id[i]) : "wall particle id " + std::to_string(wl_.id[i - nf]));
+  }
+  std::fill(fl_.h.begin(), fl_.h.end(), mdl_.h_uniform);
+  std::fill(wl_.h.begin(), wl_.h.end(), mdl_.h_uniform);
+  std::fill(fl_.omega.begin(), fl_.omega.end(), 1.0);
+}
+
+double Solver::hfac_of(double mass) const { return mdl_.hfac * std::cbrt(mass / mdl_.rho0); }
+
+void Solver::check_constant_h(double h, const std::string& who) const {
+  if (std::abs(h - mdl_.h_uniform) <= 1e-12 * mdl_.h_uniform) return;
+  std::ostringstream o;
+  o << (params_.has("system/sphSchemes/smoothingLength") ? params_.get("system/sphSchemes/smoothingLength").origin
+                                                          : std::string("system/sphSchemes"))
+    << ": keyword 'smoothingLength': constant needs one smoothing length for every fluid and wall particle "
+       "(particles of one mass), but "
+    << who << " has h = hFactor (m/rho_0)^(1/3) = " << h << " m against " << mdl_.h_uniform
+    << " m of the first particle: use variable";
+  throw Error(Status::SPHDEM_ERR_INPUT, o.str());
+}
+
 void Solver::build_stages() {
   stages_.clear();
-  if (eff_.fluid) stages_.push_back({"fluid.smoothingLength", &Solver::stage_fluid_h});
+  if (eff_.fluid && !mdl_.h_const) stages_.push_back({"fluid.smoothingLength", &Solver::stage_fluid_h});
   if (eff_.grains) stages_.push_back({"grains.pack", &Solver::stage_grain_pack});
   if (eff_.coupling) stages_.push_back({"coupling.porosity", &Solver::stage_fluid_porosity});
   if (eff_.fluid) {
     stages_.push_back({"fluid.pack", &Solver::stage_fluid_pack});
     if (eff_.walls) stages_.push_back({"walls.velocity", &Solver::stage_walls_velocity});
-    stages_.push_back({"fluid.continuity+gradh", &Solver::stage_fluid_continuity});
+    stages_.push_back({mdl_.h_const ? "fluid.continuity" : "fluid.continuity+gradh", &Solver::stage_fluid_continuity});
     stages_.push_back({"fluid.eos", &Solver::stage_fluid_eos});
     if (eff_.walls) stages_.push_back({"walls.pressure", &Solver::stage_walls_pressure});
     std::string n = "fluid.momentum";
@@ -481,6 +525,7 @@ void Solver::initialize() {
   if (eff_.friction) ensure(gr_.hist, gr_.size(), std::vector<ContactHistory>());
   // wall smoothing length: from the wall particle spacing implied by its mass
   for (std::size_t w = 0; w < wl_.size(); ++w) wl_.h[w] = mdl_.hfac * std::cbrt(wl_.m[w] / mdl_.rho0);
+  if (eff_.fluid && mdl_.h_const) set_constant_h();
   // particles must start inside the domain
   for (std::size_t i = 0; i < fl_.size(); ++i)
     for (int ax = 0; ax < 3; ++ax)
@@ -647,12 +692,14 @@ double Solver::step_once(double dt) {
     const bool sub = grains_move && eff_.contacts && mdl_.substeps > 1;
     const bool kick_grains = grains_move && !sub;
     // (one parallel region for both sets: each region's fork and join is a cost of its own)
-#pragma omp parallel num_threads(threads_for(nf + (kick_grains ? ng : 0), nt))
+    double vmax2 = 0;  // the fluid's largest drift speed (the neighbour structure's reuse bound)
+#pragma omp parallel num_threads(threads_for(nf + (kick_grains ? ng : 0), nt)) reduction(max : vmax2)
     {
 #pragma omp for schedule(static) nowait
       for (std::int64_t i = 0; i < nf; ++i) {
         fl_.v[i] += half * fl_.a[i];
         fl_.x[i] += dt * fl_.v[i];
+        vmax2 = std::max(vmax2, fl_.v[i].squaredNorm());
       }
       if (kick_grains) {
 #pragma omp for schedule(static) nowait
@@ -667,7 +714,11 @@ double Solver::step_once(double dt) {
       for (std::int64_t i = 0; i < ng; ++i) gr_.v[i].setZero();
       if (rot) for (std::int64_t i = 0; i < ng; ++i) gr_.w[i].setZero();
     }
-    for (std::size_t w = 0; w < wl_.size(); ++w) wl_.x[w] += dt * wl_.u[w];
+    for (std::size_t w = 0; w < wl_.size(); ++w) {
+      wl_.x[w] += dt * wl_.u[w];
+      vmax2 = std::max(vmax2, wl_.u[w].squaredNorm());
+    }
+    fluid_drift_ += dt * std::sqrt(vmax2);
     tm.reset();
     if (sub) dem_substeps(dt);  // the grains' whole step, in sub-steps under their contacts
     t_ += dt;
@@ -745,21 +796,24 @@ void Solver::compute_forces() {
 }
 
 void Solver::wrap_periodic() {
+  if (!box_.periodic[0] && !box_.periodic[1] && !box_.periodic[2]) return;
   const Vec3 L = box_.length();
   const int nt = resolve_threads(mdl_.threads);
   auto wrap = [&](std::vector<Vec3>& xs) {
     const std::int64_t n = static_cast<std::int64_t>(xs.size());
-#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt))
+    int moved = 0;
+#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt)) reduction(| : moved)
     for (std::int64_t i = 0; i < n; ++i) {
       Vec3& x = xs[i];
       for (int ax = 0; ax < 3; ++ax) {
         if (!box_.periodic[ax]) continue;
-        while (x[ax] < box_.lo[ax]) x[ax] += L[ax];
-        while (x[ax] >= box_.hi[ax]) x[ax] -= L[ax];
+        while (x[ax] < box_.lo[ax]) { x[ax] += L[ax]; moved = 1; }
+        while (x[ax] >= box_.hi[ax]) { x[ax] -= L[ax]; moved = 1; }
       }
     }
+    return moved != 0;
   };
-  wrap(fl_.x);
+  if (wrap(fl_.x)) ++fluid_gen_;  // (the fluid pack's images follow their sources)
   wrap(gr_.x);
 }
 
@@ -846,8 +900,10 @@ void Solver::sort_particles() {
   complete_backup();
   // Cell key from the current state only (so a restart sorts identically).
   if (!fl_.x.empty()) {
+    ++fluid_gen_;  // (new indices; and the pack's grid and order serve as scratch below)
     double hmax = 0;
-    for (std::size_t i = 0; i < fl_.size(); ++i) hmax = std::max(hmax, mdl_.hfac * std::cbrt(fl_.m[i] / fl_.rho[i]));
+    if (mdl_.h_const) hmax = mdl_.h_uniform;
+    else for (std::size_t i = 0; i < fl_.size(); ++i) hmax = std::max(hmax, mdl_.hfac * std::cbrt(fl_.m[i] / fl_.rho[i]));
     // The fluid's neighbour packing is rebuilt from scratch after a re-sort, so its grid, order and
     // scratch arrays serve as the sort's scratch: no new buffers (the peak memory of a large run
     // was set by the re-sort's copies).
@@ -856,7 +912,7 @@ void Solver::sort_particles() {
     const std::vector<std::int32_t>& order = p.order;
     // (the mask offsets are rebuilt by the next pack, which invalidates the masks: 64-bit scratch)
     permute_via(fl_.id, order, p.cmask_at);
-    std::vector<double>& sd = p.ih;
+    std::vector<double>& sd = p.pterm;  // (not p.h, p.ih: smoothingLength constant leaves them empty)
     permute_via_components(fl_.x, order, sd); permute_via_components(fl_.v, order, sd); permute_via_components(fl_.a, order, sd);
     permute_via(fl_.m, order, sd); permute_via(fl_.rho, order, sd); permute_via(fl_.drho, order, sd);
     permute_via(fl_.h, order, sd); permute_via(fl_.P, order, sd); permute_via(fl_.omega, order, sd);
@@ -1020,7 +1076,13 @@ void Solver::save_backup() {
   FluidSet& b = backup_.fl;
   c.add(b.x, fl_.x); c.add(b.v, fl_.v); c.add(b.a, fl_.a);
   c.add(b.rho, fl_.rho); c.add(b.drho, fl_.drho);
-  c.add(b.h, fl_.h); c.add(b.P, fl_.P); c.add(b.eps, fl_.eps);
+  // (not P: restore_backup recomputes it from rho and eps, as the step's equation of state did; not
+  // h and Omega where h is constant)
+  if (!mdl_.h_const) {
+    c.add(b.h, fl_.h);
+    c.add(b.omega, fl_.omega);
+  }
+  c.add(b.eps, fl_.eps);
   GrainSet& g = backup_.gr;
   c.add(g.x, gr_.x); c.add(g.v, gr_.v); c.add(g.a, gr_.a);
   c.add(g.f_contact, gr_.f_contact);
@@ -1055,7 +1117,16 @@ void Solver::restore_backup() {
   lost_[1] = backup_.lost[1];
   fl_.x.swap(backup_.fl.x); fl_.v.swap(backup_.fl.v); fl_.a.swap(backup_.fl.a);
   fl_.rho.swap(backup_.fl.rho); fl_.drho.swap(backup_.fl.drho);
-  fl_.h.swap(backup_.fl.h); fl_.P.swap(backup_.fl.P); fl_.eps.swap(backup_.fl.eps);
+  if (!mdl_.h_const) {
+    fl_.h.swap(backup_.fl.h);
+    fl_.omega.swap(backup_.fl.omega);
+  } else {
+    fl_.h.assign(fl_.rho.size(), mdl_.h_uniform);  // (the failed step may have removed particles)
+    fl_.omega.assign(fl_.rho.size(), 1.0);
+  }
+  fl_.eps.swap(backup_.fl.eps);
+  fl_.P.resize(fl_.rho.size());
+  if (eff_.fluid) fluid_eos_state();
   if (!backup_.partial) {
     fl_.id.swap(backup_.fl.id);
     fl_.m.swap(backup_.fl.m);
@@ -1081,6 +1152,7 @@ void Solver::restore_backup() {
       gr_.id.swap(g.id); gr_.d.swap(g.d); gr_.m.swap(g.m); gr_.rho_p.swap(g.rho_p); gr_.f_ext.swap(g.f_ext);
     }
   }
+  ++fluid_gen_;
   springs_hot_ = false;  // the backup's springs are the only ones (the list is rebuilt)
   hist_mirrored_ = false;
   if (!backup_.hist_start.empty()) {
@@ -1330,11 +1402,16 @@ void Solver::field_set(Phase ph, const std::string& n, const double* in) {
     f.resize(N);
     for (std::size_t i = 0; i < N; ++i) f[o[i]] = in[i];
   };
+  if (ph != Phase::Grain) ++fluid_gen_;
   if (ph == Phase::Fluid) {
     if (n == "position") get_v(fl_.x);
     else if (n == "velocity") get_v(fl_.v);
     else if (n == "externalForce") get_v(fl_.f_ext);
-    else if (n == "mass") get_s(fl_.m, true);
+    else if (n == "mass") {
+      if (state_ == State::Initialized && eff_.fluid && mdl_.h_const)
+        for (std::size_t i = 0; i < N; ++i) check_constant_h(hfac_of(in[i]), "fluid particle id " + std::to_string(id[o[i]]));
+      get_s(fl_.m, true);
+    }
     else if (n == "density") get_s(fl_.rho, true);
     else throw Error(Status::SPHDEM_ERR_ARG, "fluid field '" + n + "' is derived and cannot be set");
   } else if (ph == Phase::Grain) {

@@ -53,6 +53,10 @@ struct Model {
   KernelType kernel = KernelType::WendlandC2;
   double rho0 = 1000, nu = 1e-6, mu = 1e-3, cs = 10, gamma = 7, B = 0;
   double hfac = 1.5, eta = 0.01;
+  // smoothingLength constant: every fluid and wall particle has h = h_uniform for the whole run
+  // (Omega = 1); the pair loops take it as a scalar and the pack holds no per-slot h, 1/h, 4h^2, 1/Omega
+  bool h_const = false;
+  double h_uniform = 0;
   ViscModel visc = ViscModel::Morris;
   double alpha_art = 0.0;
   Vec3 g = Vec3(0, 0, -9.81);
@@ -84,6 +88,7 @@ struct Model {
   double rho_ratio_min = 0.7, rho_ratio_max = 1.4, dt_collapse = 1e-3;
   bool backup = true;
   int threads = 0, sort_interval = 20;
+  double fluid_skin = 0.05;                       // neighbourSkin: a fraction of the support 2 h_max
   double contact_skin = 0.1;                      // contact list skin, a fraction of the largest diameter
   bool remove_lost = false;
 };
@@ -126,6 +131,7 @@ class Solver {
   double time() const { return t_; }
   long long step_count() const { return nstep_; }
   long long contact_list_builds() const { return cl_.builds; }  // how often the contact list was rebuilt
+  long long fluid_pack_builds() const { return fp_.builds; }     // how often the fluid's neighbour structure was built
   const StepInfo& last_step() const { return info_; }
   const Effects& effects() const { return eff_; }
   const Model& model() const { return mdl_; }
@@ -170,6 +176,11 @@ class Solver {
   void build_stages();
   void compute_forces();
   void check_state();  // blow-up guard; throws NumericError
+  void build_fluid_pack();
+  void fluid_eos_state();
+  void set_constant_h();
+  double hfac_of(double mass) const;
+  void check_constant_h(double h, const std::string& who) const;
   void save_backup();
   void restore_backup();
   void sort_particles();
@@ -238,13 +249,24 @@ class Solver {
     std::vector<std::uint16_t> ncnt;
     std::vector<std::int32_t> src;  // owned index or -1 - wall index
     std::vector<std::int32_t> owned_slot;  // packed slot of each owned particle
-    std::vector<std::int32_t> wall_slots;  // packed slots of the walls (and images) near the fluid
+    std::vector<std::int32_t> wall_slots;    // packed slots of the walls near the fluid (not images)
+    std::vector<std::int32_t> wall_images;   // packed slots of the walls' periodic images
+    std::vector<std::int32_t> wall_primary;  // per wall: its own packed slot
     std::vector<std::int32_t> fcount;      // fluid slots before each slot (running count)
     std::vector<std::uint8_t> wall_active;  // per slot: a wall with fluid in its candidate ranges
     std::vector<PackSource> cand;
     std::vector<std::int32_t> order;
     CellGrid grid;
     double hmax = 0;
+    // Reuse across steps (neighbourSkin): the candidates, slots, grid and masks built at generation
+    // built_gen with cut-offs 2h + skin serve while the solver's fluid_gen_ is unchanged and
+    // 2 (drift + dh) < skin; a step that reuses them ('reused') refreshes the slots' fields only,
+    // and its passes replay the masks from the slots' cells at the build (grid.cell_of).
+    double skin = 0;
+    std::uint64_t built_gen = ~std::uint64_t{0};
+    bool reused = false;
+    long long builds = 0;
+    std::int32_t cell_of_slot(std::int32_t s) const { return grid.cell_of[order[s]]; }
     // The filters' masks (filter.hpp, MaskWriter) of each owned particle's gather, recorded by the
     // continuity pass and replayed by the momentum pass, from byte cmask_at[a]; of each wall slot's
     // (wall_slots[q]), recorded by the velocity pass and replayed by the pressure pass, from
@@ -326,6 +348,13 @@ class Solver {
     long long builds = 0;
     std::uint64_t epoch = 0;  // bumped at every build and re-sort (the entries' meaning changes)
   } cl_;
+  // bumped whenever the fluid or wall particles, their order or their positions change other than
+  // by the step's drift (the fluid pack is then rebuilt); fluid_drift_, fluid_dh_: bounds on how far
+  // any fluid or wall particle has moved and how much any h has grown since the pack was built
+  // (mutable: a write bumps it, so that the step after a write builds the structure as a run
+  // restarted from that file does, and the two continue bit for bit)
+  mutable std::uint64_t fluid_gen_ = 0;
+  double fluid_drift_ = 0, fluid_dh_ = 0;
   std::uint64_t grain_gen_ = 0;  // bumped whenever the grains' indices or sizes change
   void update_contact_pack(double dmax);
   void remap_contact_list(const std::vector<std::int32_t>& order);  // the grains are re-sorted

@@ -36,8 +36,14 @@ void Solver::stage_fluid_h() {
   const std::int64_t n = static_cast<std::int64_t>(fl_.size());
   const double dt = dt_pending_;
   const double hfac = mdl_.hfac;
-#pragma omp parallel for schedule(static) num_threads(nt)
-  for (std::int64_t i = 0; i < n; ++i) fl_.h[i] = hfac * std::cbrt(fl_.m[i] / (fl_.rho[i] + dt * fl_.drho[i]));
+  double grow = 0;  // the largest increase of an h (the neighbour structure's reuse bound)
+#pragma omp parallel for schedule(static) num_threads(nt) reduction(max : grow)
+  for (std::int64_t i = 0; i < n; ++i) {
+    const double h = hfac * std::cbrt(fl_.m[i] / (fl_.rho[i] + dt * fl_.drho[i]));
+    grow = std::max(grow, h - fl_.h[i]);
+    fl_.h[i] = h;
+  }
+  fluid_dh_ += grow;
 }
 
 void Solver::stage_fluid_porosity() { fluid_porosity(*this); }
@@ -45,17 +51,26 @@ void Solver::stage_fluid_porosity() { fluid_porosity(*this); }
 // Tait equation of state with the porosity factor, from rho^{n+1}; then the packed copies of the
 // fields the momentum loop reads, and the predicted velocity v^{n+1/2} + dt/2 a^n that the
 // velocity-dependent terms use.
-void Solver::stage_fluid_eos() {
+// P of every fluid particle from its rho and eps (the step's equation of state; also the guard's
+// restore, whose backup holds no P).
+void Solver::fluid_eos_state() {
   const int nt = resolve_threads(mdl_.threads);
   const std::int64_t n = static_cast<std::int64_t>(fl_.size());
   const double B = mdl_.B, rho0 = mdl_.rho0, gam = mdl_.gamma;
   const bool g7 = gam == 7.0;
   const bool has_eps = !fl_.eps.empty();
-#pragma omp parallel for schedule(static) num_threads(nt)
+#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt))
   for (std::int64_t i = 0; i < n; ++i) {
     const double ratio = fl_.rho[i] / ((has_eps ? fl_.eps[i] : 1.0) * rho0);
     fl_.P[i] = B * ((g7 ? powi7(ratio) : std::pow(ratio, gam)) - 1.0);
   }
+}
+
+void Solver::stage_fluid_eos() {
+  const int nt = resolve_threads(mdl_.threads);
+  const bool has_eps = !fl_.eps.empty();
+  const bool uh = mdl_.h_const;
+  fluid_eos_state();
   FluidPacked& p = fp_;
   const double half = 0.5 * dt_pending_;
   const std::int64_t nc = static_cast<std::int64_t>(p.src.size());
@@ -67,7 +82,7 @@ void Solver::stage_fluid_eos() {
     p.rho[s] = rho;
     p.irho[s] = 1.0 / rho;
     p.P[s] = fl_.P[i];
-    p.iomega[s] = 1.0 / om;
+    if (!uh) p.iomega[s] = 1.0 / om;
     // eps P/(Omega rho^2): with the P grad(eps)/rho force (body-force stage) the fluid feels
     // -eps grad P (model A), the form an energy argument asks for when the EOS sees rho/eps
     p.pterm[s] = (has_eps ? fl_.eps[i] : 1.0) * fl_.P[i] / (om * rho * rho);
@@ -79,6 +94,48 @@ void Solver::stage_fluid_eos() {
 }
 
 void Solver::stage_fluid_pack() {
+  FluidPacked& p = fp_;
+  // The structure built at an earlier step still holds every pair within reach while no particle can
+  // have moved, and no h grown, by half the skin since (neighbourSkin): refresh the slots' fields.
+  const bool reuse = p.skin > 0 && p.built_gen == fluid_gen_ && 2.0 * (fluid_drift_ + fluid_dh_) < p.skin &&
+                     p.owned_slot.size() == fl_.size();
+  p.reused = reuse;
+  if (!reuse) build_fluid_pack();
+  const int nt = resolve_threads(mdl_.threads);
+  const std::int64_t nci = static_cast<std::int64_t>(p.src.size());
+  const bool uh = mdl_.h_const, has_eps = !fl_.eps.empty();
+  const double skin = p.skin;
+  const Vec3 L = box_.length();
+#pragma omp parallel for schedule(static) num_threads(nt)
+  for (std::int64_t s = 0; s < nci; ++s) {
+    const std::int32_t c = p.order[s];
+    const PackSource& src = p.cand[c];
+    const Vec3 x = image_position(src.src >= 0 ? fl_.x[src.src] : wl_.x[-1 - src.src], src, L);
+    p.x[s] = x[0];
+    p.y[s] = x[1];
+    p.z[s] = x[2];
+    if (src.src < 0) continue;  // (a wall's other fields are set by the build and the wall stages)
+    const std::int32_t i = src.src;
+    if (!uh) {
+      const double hs = fl_.h[i];
+      p.h[s] = hs;
+      p.ih[s] = 1.0 / hs;
+      // the filters' cut-off: the support and the skin
+      p.hh4[s] = skin > 0 ? (2.0 * hs + skin) * (2.0 * hs + skin) : 4.0 * hs * hs;
+    }
+    const Vec3& v = fl_.v[i];  // v^{n+1/2}: the continuity pass drifts rho with it
+    p.vx[s] = v[0];
+    p.vy[s] = v[1];
+    p.vz[s] = v[2];
+    p.rho[s] = fl_.rho[i] + dt_pending_ * fl_.drho[i];  // estimate, for Omega
+    p.P[s] = 0.0;
+    if (has_eps) p.eps[s] = fl_.eps[i];
+  }
+}
+
+// The candidates (owned particles, walls, periodic images) in cell order, their constant fields,
+// the walls near the fluid and the room for the filters' masks.
+void Solver::build_fluid_pack() {
   const int nt = resolve_threads(mdl_.threads);
   FluidPacked& p = fp_;
   const std::size_t nf = fl_.size(), nw = wl_.size();
@@ -101,7 +158,13 @@ void Solver::stage_fluid_pack() {
     }
   }
   p.hmax = hmax;
-  double range = 2.0 * hmax;
+  // reused until a particle may have moved by half the skin (without skin: searched every step)
+  p.skin = mdl_.fluid_skin * 2.0 * hmax;
+  p.built_gen = fluid_gen_;
+  ++p.builds;
+  fluid_drift_ = 0;
+  fluid_dh_ = 0;
+  double range = 2.0 * hmax + p.skin;
   if (eff_.coupling && mdl_.hc_constant) range = std::max(range, 2.0 * mdl_.hc);
   make_ghosts(fl_.x, box_, range, p.cand, false, nt);
   make_ghosts(wl_.x, box_, range, p.cand, true, nt);
@@ -113,56 +176,60 @@ void Solver::stage_fluid_pack() {
   };
   p.grid.build_with(nc, pos_of, range, p.order, 2, nt);
   auto rs = [nc](std::vector<double>& v) { v.resize(nc); };
-  rs(p.x); rs(p.y); rs(p.z); rs(p.vx); rs(p.vy); rs(p.vz); rs(p.m); rs(p.rho); rs(p.h); rs(p.P);
-  rs(p.ih); rs(p.hh4); rs(p.irho);
-  rs(p.pterm); rs(p.iomega); rs(p.fcut);
+  rs(p.x); rs(p.y); rs(p.z); rs(p.vx); rs(p.vy); rs(p.vz); rs(p.m); rs(p.rho); rs(p.P);
+  rs(p.irho); rs(p.pterm); rs(p.fcut);
+  // one smoothing length (smoothingLength constant): the loops take h, 1/h, 4h^2 and Omega = 1 as
+  // scalars, and the pack holds no per-slot copies of them
+  const bool uh = mdl_.h_const;
+  if (uh) {
+    for (auto* v : {&p.h, &p.ih, &p.hh4, &p.iomega})
+      if (v->capacity() > 0) std::vector<double>().swap(*v);
+  } else {
+    rs(p.h); rs(p.ih); rs(p.hh4); rs(p.iomega);
+  }
   const bool has_eps = !fl_.eps.empty();
   if (has_eps) rs(p.eps);
   p.src.resize(nc);
   p.owned_slot.resize(nf);
   const std::int64_t nci = static_cast<std::int64_t>(nc);
+  const double skin = p.skin;
 #pragma omp parallel for schedule(static) num_threads(nt)
   for (std::int64_t s = 0; s < nci; ++s) {
     const std::int32_t c = p.order[s];
     const PackSource& src = p.cand[c];
     const Vec3 x = pos_of(static_cast<std::size_t>(c));
-    p.x[s] = x[0];
+    p.x[s] = x[0];  // (positions for the wall test below; the fields follow in stage_fluid_pack)
     p.y[s] = x[1];
     p.z[s] = x[2];
     p.src[s] = src.src;
-    const double hs = src.src >= 0 ? fl_.h[src.src] : wl_.h[-1 - src.src];
-    p.ih[s] = 1.0 / hs;
-    p.hh4[s] = 4.0 * hs * hs;
     if (src.src >= 0) {
       const std::int32_t i = src.src;
-      const Vec3& v = fl_.v[i];  // v^{n+1/2}: the continuity pass drifts rho with it
-      p.vx[s] = v[0];
-      p.vy[s] = v[1];
-      p.vz[s] = v[2];
       p.m[s] = fl_.m[i];
-      p.rho[s] = fl_.rho[i] + dt_pending_ * fl_.drho[i];  // estimate, for Omega
-      p.h[s] = fl_.h[i];
-      p.P[s] = 0.0;
       p.fcut[s] = std::numeric_limits<double>::infinity();
-      if (has_eps) p.eps[s] = fl_.eps[i];
       if (static_cast<std::size_t>(c) < nf) p.owned_slot[i] = static_cast<std::int32_t>(s);
     } else {
       const std::int32_t w = -1 - src.src;
       p.vx[s] = p.vy[s] = p.vz[s] = 0.0;  // set by the wall stage
       p.m[s] = wl_.m[w];
       p.rho[s] = mdl_.rho0;
-      p.h[s] = wl_.h[w];
+      if (!uh) {
+        const double hs = wl_.h[w];
+        p.h[s] = hs;
+        p.ih[s] = 1.0 / hs;
+        p.hh4[s] = skin > 0 ? (2.0 * hs + skin) * (2.0 * hs + skin) : 4.0 * hs * hs;
+        p.iomega[s] = 1.0;
+      }
       p.P[s] = 0.0;
-      p.iomega[s] = 1.0;
       p.fcut[s] = -1.0;
       if (has_eps) p.eps[s] = 1.0;
     }
   }
   // Walls with no fluid slot in the cells within reach have nothing to extrapolate from: the wall
-  // stages would give them vg = u and P = 0 (rho = rho0). They are set so here, once per step, and
-  // only the walls near the fluid are passed to the wall stages (in a dam break most of the tank is
-  // dry). A running count of fluid slots tells whether a candidate range holds fluid: exact, since
-  // the ranges are those the wall stages search.
+  // stages would give them vg = u and P = 0 (rho = rho0). They are set so here, once per build (the
+  // reach holds the skin: no fluid comes within their support before the next build), and only the
+  // walls near the fluid are passed to the wall stages (in a dam break most of the tank is dry). A
+  // running count of fluid slots tells whether a candidate range holds fluid: exact, since the
+  // ranges are those the wall stages search.
   p.fcount.resize(nc + 1);
   p.fcount[0] = 0;
   for (std::size_t s = 0; s < nc; ++s) p.fcount[s + 1] = p.fcount[s] + (p.src[s] >= 0 ? 1 : 0);
@@ -172,7 +239,7 @@ void Solver::stage_fluid_pack() {
   for (std::int64_t s = 0; s < nci; ++s) {
     if (p.src[s] >= 0) continue;
     bool near = false;
-    p.grid.for_ranges(Vec3(p.x[s], p.y[s], p.z[s]), [&](std::int32_t b, std::int32_t e) {
+    p.grid.for_ranges_cell(p.cell_of_slot(static_cast<std::int32_t>(s)), [&](std::int32_t b, std::int32_t e) {
       near = near || p.fcount[e] > p.fcount[b];
     });
     if (near) {
@@ -188,14 +255,24 @@ void Solver::stage_fluid_pack() {
     p.rho[s] = mdl_.rho0;
     p.irho[s] = 1.0 / mdl_.rho0;
     p.pterm[s] = 0.0;
+    wl_.P[w] = 0.0;  // (an image's wall is set too: the same value)
+    wl_.rho[w] = mdl_.rho0;
+  }
+  // The wall stages evaluate the walls themselves; a periodic image of a wall takes its wall's values
+  // (its own neighbourhood outside the box holds only the fluid images within reach of the face,
+  // not all the fluid its wall sees)
+  p.wall_slots.clear();
+  p.wall_images.clear();
+  p.wall_primary.resize(nw);
+  for (std::size_t s = 0; s < nc; ++s) {
+    if (p.src[s] >= 0) continue;
     if (static_cast<std::size_t>(p.order[s]) < nprimary) {
-      wl_.P[w] = 0.0;
-      wl_.rho[w] = mdl_.rho0;
+      p.wall_primary[-1 - p.src[s]] = static_cast<std::int32_t>(s);
+      if (p.wall_active[s]) p.wall_slots.push_back(static_cast<std::int32_t>(s));
+    } else {
+      p.wall_images.push_back(static_cast<std::int32_t>(s));
     }
   }
-  p.wall_slots.clear();
-  for (std::size_t s = 0; s < nc; ++s)
-    if (p.wall_active[s]) p.wall_slots.push_back(static_cast<std::int32_t>(s));
   // room for the filters' masks of each query of the two recorded passes: the blocks of the cell
   // ranges it visits, then offsets (exact sizes: the buffers are a part of the peak memory)
   ++p.epoch;  // the masks recorded before this pack do not describe its slots
@@ -205,7 +282,7 @@ void Solver::stage_fluid_pack() {
     for (std::int64_t q = 0; q < count; ++q) {
       const std::int32_t s = slot_of(q);
       std::int64_t blocks = 0;
-      p.grid.for_ranges(Vec3(p.x[s], p.y[s], p.z[s]), [&](std::int32_t b, std::int32_t e) { blocks += mask_blocks(b, e); });
+      p.grid.for_ranges_cell(p.cell_of_slot(s), [&](std::int32_t b, std::int32_t e) { blocks += mask_blocks(b, e); });
       at[q + 1] = blocks;
     }
     at[0] = 0;
@@ -224,24 +301,25 @@ void Solver::stage_fluid_pack() {
 // step: before the continuity pass (velocity only, from the half-step fluid velocity) and before
 // the momentum pass (pressure, and velocity from the predicted fluid velocity).
 namespace {
-// The candidates of query point (x, y, z) kept by filter (a filter_range call with a MaskWriter
-// appended), written to nb.idx, returning their count; the masks go to dst (sized by the pack).
+// The candidates of the query of cell 'cell' (the query slot's cell at the pack's build) kept by
+// filter (a filter_range call with a MaskWriter appended), written to nb.idx, returning their count;
+// the masks go to dst (sized by the pack).
 template <class Filter>
-inline int gather_recorded(const CellGrid& grid, double x, double y, double z, NeighbourScratch& nb,
-                           std::uint8_t* dst, Filter&& filter) {
+inline int gather_recorded(const CellGrid& grid, std::int32_t cell, NeighbourScratch& nb, std::uint8_t* dst,
+                           Filter&& filter) {
   int cnt = 0;
   MaskWriter wr{dst};
-  grid.for_ranges(Vec3(x, y, z), [&](std::int32_t b, std::int32_t e) {
+  grid.for_ranges_cell(cell, [&](std::int32_t b, std::int32_t e) {
     nb.ensure(cnt + (e - b));
     cnt = filter(b, e, nb.idx.data(), cnt, wr);
   });
   return cnt;
 }
-// The same list again, from the masks recorded at src.
-inline int gather_replayed(const CellGrid& grid, double x, double y, double z, NeighbourScratch& nb,
-                           const std::uint8_t* src) {
+// The same list again, from the masks recorded at src (the same cell: the same ranges, however far
+// the query has moved since the build).
+inline int gather_replayed(const CellGrid& grid, std::int32_t cell, NeighbourScratch& nb, const std::uint8_t* src) {
   int cnt = 0;
-  grid.for_ranges(Vec3(x, y, z), [&](std::int32_t b, std::int32_t e) {
+  grid.for_ranges_cell(cell, [&](std::int32_t b, std::int32_t e) {
     nb.ensure(cnt + (e - b));
     cnt = replay_range(src, b, e, nb.idx.data(), cnt);
   });
@@ -249,14 +327,18 @@ inline int gather_replayed(const CellGrid& grid, double x, double y, double z, N
 }
 
 template <class K>
-void wall_loop(Solver& S, const Model& mdl, WallSet& wl, std::size_t nprimary, bool with_pressure, int nt) {
+void wall_loop(Solver& S, const Model& mdl, WallSet& wl, bool with_pressure, int nt) {
   auto& p = S.fp_;
   const std::int64_t nws = static_cast<std::int64_t>(p.wall_slots.size());
   const double B = mdl.B, rho0 = mdl.rho0, igam = 1.0 / mdl.gamma;
   const Vec3 g = mdl.g;
   // the pressure pass replays the candidates the velocity pass of this step kept (same positions
   // and h): the stages run in that order after each pack
-  const bool replay = with_pressure;
+  // the velocity pass of a step that reuses the pack's structure replays its masks as well
+  const bool replay = with_pressure || p.reused;
+  const bool uh = mdl.h_const;  // one smoothing length: no per-slot 1/h, 4h^2 in the pack
+  const double ih_u = uh ? 1.0 / mdl.h_uniform : 0.0;
+  const double h4_u = (2.0 * mdl.h_uniform + p.skin) * (2.0 * mdl.h_uniform + p.skin);  // (the filter's cut-off)
   if (replay && p.wmask_epoch != p.epoch)
     throw Error(Status::SPHDEM_ERR_INTERNAL, "wall pressure stage without the wall velocity stage's neighbour masks");
 #pragma omp parallel num_threads(nt)
@@ -270,13 +352,14 @@ void wall_loop(Solver& S, const Model& mdl, WallSet& wl, std::size_t nprimary, b
     for (std::int64_t q = q0; q < q1; ++q) {
       const std::int32_t s = p.wall_slots[q];
       const std::int32_t w = -1 - p.src[s];
-      const double xw = p.x[s], yw = p.y[s], zw = p.z[s], ihw = p.ih[s], hw4 = p.hh4[s];
+      const double xw = p.x[s], yw = p.y[s], zw = p.z[s];
+      const double ihw = uh ? ih_u : p.ih[s], hw4 = uh ? h4_u : p.hh4[s];
       int cnt;
       if (replay) {
-        cnt = gather_replayed(p.grid, xw, yw, zw, nb, p.wmask.data() + p.wmask_at[q]);
+        cnt = gather_replayed(p.grid, p.cell_of_slot(s), nb, p.wmask.data() + p.wmask_at[q]);
       } else {
         // fluid candidates within the wall particle's own support 2 h_w (its kernel is the one used)
-        cnt = gather_recorded(p.grid, xw, yw, zw, nb, p.wmask.data() + p.wmask_at[q],
+        cnt = gather_recorded(p.grid, p.cell_of_slot(s), nb, p.wmask.data() + p.wmask_at[q],
                               [&](std::int32_t b, std::int32_t e, std::int32_t* out, int n, MaskWriter& wr) {
                                 return filter_range<false, true>(p.x.data(), p.y.data(), p.z.data(), p.fcut.data(), b, e,
                                                                  xw, yw, zw, hw4, out, n, wr);
@@ -321,7 +404,6 @@ void wall_loop(Solver& S, const Model& mdl, WallSet& wl, std::size_t nprimary, b
       p.vy[s] = vg[1];
       p.vz[s] = vg[2];
       if (!with_pressure) continue;
-      const bool primary = static_cast<std::size_t>(p.order[s]) < nprimary;  // not an image
       double Pw = sw > 0 ? (sp + g[0] * srx + g[1] * sry + g[2] * srz) / sw : 0.0;  // fixed wall: a_w = 0
       if (Pw < 0) Pw = 0;
       const double rw = rho0 * std::pow(Pw / B + 1.0, igam);
@@ -329,21 +411,32 @@ void wall_loop(Solver& S, const Model& mdl, WallSet& wl, std::size_t nprimary, b
       p.rho[s] = rw;
       p.irho[s] = 1.0 / rw;
       p.pterm[s] = Pw / (rw * rw);
-      if (primary) {
-        wl.P[w] = Pw;
-        wl.rho[w] = rw;
-      }
+      wl.P[w] = Pw;
+      wl.rho[w] = rw;
     }
   }
-  if (!replay) p.wmask_epoch = p.epoch;  // (this pack's masks recorded)
+  // the periodic images of the walls: their walls' values
+  const std::int64_t nim = static_cast<std::int64_t>(p.wall_images.size());
+#pragma omp parallel for schedule(static) num_threads(threads_for(nim, nt))
+  for (std::int64_t q = 0; q < nim; ++q) {
+    const std::int32_t s = p.wall_images[q], o = p.wall_primary[-1 - p.src[s]];
+    p.vx[s] = p.vx[o];
+    p.vy[s] = p.vy[o];
+    p.vz[s] = p.vz[o];
+    if (!with_pressure) continue;
+    p.P[s] = p.P[o];
+    p.rho[s] = p.rho[o];
+    p.irho[s] = p.irho[o];
+    p.pterm[s] = p.pterm[o];
+  }
+  if (!with_pressure) p.wmask_epoch = p.epoch;  // (this pack's masks recorded, or replayed)
 }
 }  // namespace
 
 void Solver::wall_extrapolate(bool with_pressure) {
   const int nt = resolve_threads(mdl_.threads);
-  const std::size_t nprimary = fl_.size() + wl_.size();
-  if (mdl_.kernel == KernelType::WendlandC2) wall_loop<WendlandC2>(*this, mdl_, wl_, nprimary, with_pressure, nt);
-  else wall_loop<CubicSpline>(*this, mdl_, wl_, nprimary, with_pressure, nt);
+  if (mdl_.kernel == KernelType::WendlandC2) wall_loop<WendlandC2>(*this, mdl_, wl_, with_pressure, nt);
+  else wall_loop<CubicSpline>(*this, mdl_, wl_, with_pressure, nt);
 }
 
 void Solver::stage_walls_velocity() { wall_extrapolate(false); }
@@ -355,9 +448,12 @@ void Solver::stage_walls_pressure() { wall_extrapolate(true); }
 // acoustic rho-v pair) keeps the scheme free of the slow acoustic instability that a kick of the
 // density with forward-predicted values shows.
 namespace {
-template <class K>
-void continuity_loop(Solver& S, const int nt, const double dt) {
+// UH: one smoothing length h_u for every particle (smoothingLength constant): Omega = 1, no grad-h
+// sum, one cut-off.
+template <class K, bool UH>
+void continuity_loop(Solver& S, const int nt, const double dt, const double h_u) {
   auto& p = S.fp_;
+  const double ih_u = 1.0 / h_u, h4_u = (2.0 * h_u + p.skin) * (2.0 * h_u + p.skin);  // (the filter's cut-off)
   FluidSet& fl = S.fluid_mut();
   const std::int64_t n = static_cast<std::int64_t>(fl.size());
   // Contiguous ranges of particles of near-equal work, so that each thread keeps working on the
@@ -367,6 +463,9 @@ void continuity_loop(Solver& S, const int nt, const double dt) {
   // split (candidates alone gave one thread 60 % of a dam break's pair work: the particles first
   // in cell order, at the bottom, have more neighbours per candidate than those at the surface).
   if (p.ncnt.size() != static_cast<std::size_t>(n)) p.ncnt.assign(static_cast<std::size_t>(n), 0);
+  const bool reuse = p.reused;
+  if (reuse && p.cmask_epoch != p.epoch)
+    throw Error(Status::SPHDEM_ERR_INTERNAL, "continuity stage: the reused neighbour structure has no recorded masks");
   std::uint16_t* __restrict NC = p.ncnt.data();
   const std::int64_t* __restrict at = p.cmask_at.data();
   long long bounds[kMaxTeam + 1];
@@ -378,33 +477,50 @@ void continuity_loop(Solver& S, const int nt, const double dt) {
     const std::int64_t a0 = bounds[omp_thread()], a1 = bounds[omp_thread() + 1];
     for (std::int64_t a = a0; a < a1; ++a) {
       const std::int32_t ka = p.owned_slot[a];
-      const double xa = p.x[ka], ya = p.y[ka], za = p.z[ka], iha = p.ih[ka], ha4 = p.hh4[ka];
+      const double xa = p.x[ka], ya = p.y[ka], za = p.z[ka];
+      const double iha = UH ? ih_u : p.ih[ka], ha4 = UH ? h4_u : p.hh4[ka];
       const double vxa = p.vx[ka], vya = p.vy[ka], vza = p.vz[ka];
-      const int cnt = gather_recorded(p.grid, xa, ya, za, nb, p.cmask.data() + p.cmask_at[a],
-                                      [&](std::int32_t b, std::int32_t e, std::int32_t* out, int n, MaskWriter& wr) {
-                                        return filter_range(p.x.data(), p.y.data(), p.z.data(), p.hh4.data(), b, e, xa,
-                                                            ya, za, ha4, out, n, wr);
-                                      });
+      // a step that reuses the pack's structure replays the masks its build recorded
+      const std::int32_t cell = p.cell_of_slot(ka);
+      const int cnt = reuse ? gather_replayed(p.grid, cell, nb, p.cmask.data() + p.cmask_at[a])
+                            : gather_recorded(p.grid, cell, nb, p.cmask.data() + p.cmask_at[a],
+                                              [&](std::int32_t b, std::int32_t e, std::int32_t* out, int n, MaskWriter& wr) {
+                                                return filter_range<true, false, UH>(p.x.data(), p.y.data(), p.z.data(),
+                                                                                     UH ? nullptr : p.hh4.data(), b, e,
+                                                                                     xa, ya, za, ha4, out, n, wr);
+                                              });
       NC[a] = static_cast<std::uint16_t>(std::min(cnt, 65535));
       const std::int32_t* __restrict idx = nb.idx.data();
       const double *__restrict X = p.x.data(), *__restrict Y = p.y.data(), *__restrict Z = p.z.data();
       const double *__restrict VX = p.vx.data(), *__restrict VY = p.vy.data(), *__restrict VZ = p.vz.data();
       const double* __restrict M = p.m.data();
       // self term of the grad-h sum: m_a dW/dh(0, h_a)
-      double sum = 0, dr = 0;
+      double dr = 0;
+      if constexpr (UH) {
+#pragma omp simd reduction(+ : dr)
+        for (int q = 0; q < cnt; ++q) {
+          const std::int32_t k = idx[q];
+          const double dx = xa - X[k], dy = ya - Y[k], dz = za - Z[k];
+          const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+          dr += M[k] * ((vxa - VX[k]) * dx + (vya - VY[k]) * dy + (vza - VZ[k]) * dz) * K::F_ih(r, iha);
+        }
+        fl.drho[a] = dr;  // (Omega stays 1)
+      } else {
+        double sum = 0;
 #pragma omp simd reduction(+ : sum, dr)
-      for (int q = 0; q < cnt; ++q) {
-        const std::int32_t k = idx[q];
-        const double dx = xa - X[k], dy = ya - Y[k], dz = za - Z[k];
-        const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-        const double mb = M[k];
-        sum += mb * K::dWdh_ih(r, iha);
-        dr += mb * ((vxa - VX[k]) * dx + (vya - VY[k]) * dy + (vza - VZ[k]) * dz) * K::F_ih(r, iha);
+        for (int q = 0; q < cnt; ++q) {
+          const std::int32_t k = idx[q];
+          const double dx = xa - X[k], dy = ya - Y[k], dz = za - Z[k];
+          const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+          const double mb = M[k];
+          sum += mb * K::dWdh_ih(r, iha);
+          dr += mb * ((vxa - VX[k]) * dx + (vya - VY[k]) * dy + (vza - VZ[k]) * dz) * K::F_ih(r, iha);
+        }
+        sum += M[ka] * K::dWdh_ih(0.0, iha);
+        const double om = 1.0 + 1.0 / (3.0 * iha * p.rho[ka]) * sum;
+        fl.omega[a] = om;
+        fl.drho[a] = dr / om;
       }
-      sum += M[ka] * K::dWdh_ih(0.0, iha);
-      const double om = 1.0 + 1.0 / (3.0 * iha * p.rho[ka]) * sum;
-      fl.omega[a] = om;
-      fl.drho[a] = dr / om;
       fl.rho[a] += dt * fl.drho[a];
     }
   }
@@ -414,8 +530,15 @@ void continuity_loop(Solver& S, const int nt, const double dt) {
 
 void Solver::stage_fluid_continuity() {
   const int nt = resolve_threads(mdl_.threads);
-  if (mdl_.kernel == KernelType::WendlandC2) continuity_loop<WendlandC2>(*this, nt, dt_pending_);
-  else continuity_loop<CubicSpline>(*this, nt, dt_pending_);
+  const bool wc2 = mdl_.kernel == KernelType::WendlandC2;
+  const double hu = mdl_.h_uniform;
+  if (mdl_.h_const) {
+    if (wc2) continuity_loop<WendlandC2, true>(*this, nt, dt_pending_, hu);
+    else continuity_loop<CubicSpline, true>(*this, nt, dt_pending_, hu);
+  } else {
+    if (wc2) continuity_loop<WendlandC2, false>(*this, nt, dt_pending_, 1.0);
+    else continuity_loop<CubicSpline, false>(*this, nt, dt_pending_, 1.0);
+  }
 }
 
 namespace {
@@ -429,9 +552,12 @@ struct PairParams {
   double mu10;      // 10 mu / c_s (Monaghan physical: alpha = mu10/(rho h))
 };
 
-template <class K, VK V, bool AV>
-void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum) {
+// UH: one smoothing length h_u (smoothingLength constant): the two kernel gradients of a pair are
+// one, Omega = 1.
+template <class K, VK V, bool AV, bool UH>
+void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum, const double h_u) {
   auto& p = S.fp_;
+  const double ih_u = 1.0 / h_u, h4_u = 4.0 * h_u * h_u;
   FluidSet& fl = S.fluid_mut();
   const std::int64_t n = static_cast<std::int64_t>(fl.size());
   const bool keep_pv = !fl.a_pv.empty(), geps = !fl.grad_eps.empty();
@@ -451,10 +577,12 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum) {
     const std::int64_t a0 = bounds[omp_thread()], a1 = bounds[omp_thread() + 1];
     for (std::int64_t a = a0; a < a1; ++a) {
       const std::int32_t ka = p.owned_slot[a];
-      const double xa = p.x[ka], ya = p.y[ka], za = p.z[ka], ha = p.h[ka], iha = p.ih[ka], ha4 = p.hh4[ka];
+      const double xa = p.x[ka], ya = p.y[ka], za = p.z[ka];
+      // (ha4: the support 4 h^2, for the neighbour count; the lists hold the skin's pairs too)
+      const double ha = UH ? h_u : p.h[ka], iha = UH ? ih_u : p.ih[ka], ha4 = UH ? h4_u : 4.0 * ha * ha;
       const double vxa = p.vx[ka], vya = p.vy[ka], vza = p.vz[ka];
-      const double rhoa = p.rho[ka], irhoa = p.irho[ka], pa = p.pterm[ka], ioa = p.iomega[ka];
-      const int cnt = gather_replayed(p.grid, xa, ya, za, nb, p.cmask.data() + p.cmask_at[a]);
+      const double rhoa = p.rho[ka], irhoa = p.irho[ka], pa = p.pterm[ka], ioa = UH ? 1.0 : p.iomega[ka];
+      const int cnt = gather_replayed(p.grid, p.cell_of_slot(ka), nb, p.cmask.data() + p.cmask_at[a]);
       const std::int32_t* __restrict idx = nb.idx.data();
       const double *__restrict X = p.x.data(), *__restrict Y = p.y.data(), *__restrict Z = p.z.data();
       const double *__restrict VX = p.vx.data(), *__restrict VY = p.vy.data(), *__restrict VZ = p.vz.data();
@@ -469,23 +597,27 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum) {
         const double dx = xa - X[k], dy = ya - Y[k], dz = za - Z[k];
         const double r2 = dx * dx + dy * dy + dz * dz;
         const double r = std::sqrt(r2);
-        const double Fa = K::F_ih(r, iha), Fb = K::F_ih(r, IH[k]);
+        // (one smoothing length: F_b = F_a, Omega_b = 1)
+        const double Fa = K::F_ih(r, iha), Fb = UH ? Fa : K::F_ih(r, IH[k]);
+        const double iob = UH ? 1.0 : IOM[k], hb = UH ? h_u : H[k];
         nn += (r2 < ha4) ? 1 : 0;
         const double mb = M[k];
         const double dvx = vxa - VX[k], dvy = vya - VY[k], dvz = vza - VZ[k];
         const double vdotr = dvx * dx + dvy * dy + dvz * dz;
         // pressure: -m_b [P_a/(Om_a rho_a^2) F_a + P_b/(Om_b rho_b^2) F_b] r_ab
-        double s = -mb * (pa * Fa + PT[k] * Fb);
+        double s = UH ? -mb * (pa + PT[k]) * Fa : -mb * (pa * Fa + PT[k] * Fb);
+        // the mean gradient factor (F_a/Omega_a + F_b/Omega_b)/2
+        const double fbar = UH ? Fa : 0.5 * (Fa * ioa + Fb * iob);
         if constexpr (V == VK::Morris) {
-          const double hbar = 0.5 * (ha + H[k]);
-          const double rdw = 0.5 * r2 * (Fa * ioa + Fb * IOM[k]);  // r . gradbar W
+          const double hbar = UH ? h_u : 0.5 * (ha + hb);
+          const double rdw = r2 * fbar;  // r . gradbar W
           const double c = mb * pp.nu2rho0 * irhoa * IRHO[k] * rdw / (r2 + pp.eta * hbar * hbar);
           vx += c * dvx;
           vy += c * dvy;
           vz += c * dvz;
         }
         if constexpr (V == VK::Monaghan) {
-          const double hbar = 0.5 * (ha + H[k]), rbar = 0.5 * (rhoa + RHO[k]);
+          const double hbar = UH ? h_u : 0.5 * (ha + hb), rbar = 0.5 * (rhoa + RHO[k]);
           const double alpha = pp.mu10 / (rbar * hbar);
           const double usig = pp.cs + vdotr / r;
           const double Pi = -alpha * usig * vdotr / (2.0 * rbar * r);
@@ -496,7 +628,7 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum) {
         }
         if constexpr (AV) {
           const double w = vdotr / r;
-          const double av = mb * pp.alpha * (2.0 * pp.cs - 4.0 * w) * w / (rhoa + RHO[k]) * 0.5 * (Fa * ioa + Fb * IOM[k]);
+          const double av = mb * pp.alpha * (2.0 * pp.cs - 4.0 * w) * w / (rhoa + RHO[k]) * fbar;
           const double sa = vdotr < 0.0 ? av : 0.0;
           vx += sa * dx;
           vy += sa * dy;
@@ -516,18 +648,19 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum) {
   nsum = static_cast<double>(neigh);
 }
 
-template <class K>
+template <class K, bool UH>
 void dispatch_visc(Solver& S, const Model& m, const Effects& e, const PairParams& pp, int nt, double& ns) {
   const bool av = e.artificialViscosity && m.alpha_art > 0;
+  const double hu = UH ? m.h_uniform : 1.0;
   if (!e.viscosity) {
-    if (av) force_loop<K, VK::None, true>(S, pp, nt, ns);
-    else force_loop<K, VK::None, false>(S, pp, nt, ns);
+    if (av) force_loop<K, VK::None, true, UH>(S, pp, nt, ns, hu);
+    else force_loop<K, VK::None, false, UH>(S, pp, nt, ns, hu);
   } else if (m.visc == ViscModel::Morris) {
-    if (av) force_loop<K, VK::Morris, true>(S, pp, nt, ns);
-    else force_loop<K, VK::Morris, false>(S, pp, nt, ns);
+    if (av) force_loop<K, VK::Morris, true, UH>(S, pp, nt, ns, hu);
+    else force_loop<K, VK::Morris, false, UH>(S, pp, nt, ns, hu);
   } else {
-    if (av) force_loop<K, VK::Monaghan, true>(S, pp, nt, ns);
-    else force_loop<K, VK::Monaghan, false>(S, pp, nt, ns);
+    if (av) force_loop<K, VK::Monaghan, true, UH>(S, pp, nt, ns, hu);
+    else force_loop<K, VK::Monaghan, false, UH>(S, pp, nt, ns, hu);
   }
 }
 }  // namespace
@@ -540,8 +673,14 @@ void Solver::stage_fluid_forces() {
   pp.alpha = mdl_.alpha_art;
   pp.cs = mdl_.cs;
   pp.mu10 = 10.0 * mdl_.mu / mdl_.cs;
-  if (mdl_.kernel == KernelType::WendlandC2) dispatch_visc<WendlandC2>(*this, mdl_, eff_, pp, nt, neighbour_sum_);
-  else dispatch_visc<CubicSpline>(*this, mdl_, eff_, pp, nt, neighbour_sum_);
+  const bool wc2 = mdl_.kernel == KernelType::WendlandC2;
+  if (mdl_.h_const) {
+    if (wc2) dispatch_visc<WendlandC2, true>(*this, mdl_, eff_, pp, nt, neighbour_sum_);
+    else dispatch_visc<CubicSpline, true>(*this, mdl_, eff_, pp, nt, neighbour_sum_);
+  } else {
+    if (wc2) dispatch_visc<WendlandC2, false>(*this, mdl_, eff_, pp, nt, neighbour_sum_);
+    else dispatch_visc<CubicSpline, false>(*this, mdl_, eff_, pp, nt, neighbour_sum_);
+  }
 }
 
 // Slow path used only to explain a blow-up: the separate contributions at one fluid particle.
@@ -550,16 +689,19 @@ std::string Solver::diagnose_fluid(std::size_t a) const {
   if (!eff_.fluid || fp_.owned_slot.size() != fl_.size() || a >= fl_.size()) return "no fluid diagnosis available";
   const auto& p = fp_;
   const std::int32_t ka = p.owned_slot[a];
-  const double xa = p.x[ka], ya = p.y[ka], za = p.z[ka], ha = p.h[ka];
+  // (smoothingLength constant: the pack holds no per-slot h and 1/Omega)
+  auto h_of = [&](std::int32_t k) { return mdl_.h_const ? mdl_.h_uniform : p.h[k]; };
+  auto iom_of = [&](std::int32_t k) { return mdl_.h_const ? 1.0 : p.iomega[k]; };
+  const double xa = p.x[ka], ya = p.y[ka], za = p.z[ka], ha = h_of(ka);
   const double rhoa = p.rho[ka];
   Vec3 apr = Vec3::Zero(), avi = Vec3::Zero(), aav = Vec3::Zero();
   int nn = 0, nwall = 0;
   bool nonfinite = false;
-  p.grid.for_ranges(Vec3(xa, ya, za), [&](std::int32_t b, std::int32_t e) {
+  p.grid.for_ranges_cell(p.cell_of_slot(ka), [&](std::int32_t b, std::int32_t e) {
     for (std::int32_t k = b; k < e; ++k) {
       if (k == ka) continue;
       const Vec3 d(xa - p.x[k], ya - p.y[k], za - p.z[k]);
-      const double r2 = d.squaredNorm(), hb = p.h[k];
+      const double r2 = d.squaredNorm(), hb = h_of(k);
       if (r2 >= std::max(4 * ha * ha, 4 * hb * hb) || r2 == 0) continue;
       const double r = std::sqrt(r2);
       const double Fa = kernel_F(mdl_.kernel, r, ha), Fb = kernel_F(mdl_.kernel, r, hb);
@@ -569,13 +711,13 @@ std::string Solver::diagnose_fluid(std::size_t a) const {
       apr += -p.m[k] * (p.pterm[ka] * Fa + p.pterm[k] * Fb) * d;
       if (eff_.viscosity) {
         const double hbar = 0.5 * (ha + hb);
-        const double rdw = 0.5 * r2 * (Fa * p.iomega[ka] + Fb * p.iomega[k]);
+        const double rdw = 0.5 * r2 * (Fa * iom_of(ka) + Fb * iom_of(k));
         avi += p.m[k] * 2 * mdl_.nu * mdl_.rho0 / (rhoa * p.rho[k]) * rdw / (r2 + mdl_.eta * hbar * hbar) * dv;
       }
       const double vdotr = dv.dot(d);
       if (eff_.artificialViscosity && vdotr < 0) {
         const double w = vdotr / r;
-        aav += p.m[k] * mdl_.alpha_art * (2 * mdl_.cs - 4 * w) * w / (rhoa + p.rho[k]) * 0.5 * (Fa * p.iomega[ka] + Fb * p.iomega[k]) * d;
+        aav += p.m[k] * mdl_.alpha_art * (2 * mdl_.cs - 4 * w) * w / (rhoa + p.rho[k]) * 0.5 * (Fa * iom_of(ka) + Fb * iom_of(k)) * d;
       }
       if (!std::isfinite(p.pterm[k]) || !std::isfinite(p.rho[k]) || !std::isfinite(p.vx[k])) nonfinite = true;
     }

@@ -150,12 +150,14 @@ inline double seconds_since(std::chrono::steady_clock::time_point t0) {
 // before and after, the simulated time span and the mean neighbour count over the timed steps.
 struct Measured {
   double seconds = 0, t_sim0 = 0, t_sim1 = 0, mean_neighbours = 0;
+  double builds0 = 0;  // neighbourBuilds before the measured steps
   std::map<std::string, double> p0, p1;
 };
 inline Measured measure_steps(sphdem_solver* s, int warmup, int steps) {
   Measured m;
   for (int i = 0; i < warmup; ++i) SPHDEM_CHECK(s, sphdem_step_once(s, 0, nullptr));
   m.p0 = profile_seconds(s);
+  m.builds0 = scenes::info(s, "neighbourBuilds");
   SPHDEM_CHECK(s, sphdem_time(s, &m.t_sim0));
   double nb_sum = 0;
   const auto t0 = std::chrono::steady_clock::now();

@@ -8,7 +8,8 @@
 // x [0, 3.22], y [-0.5, 0.5], z >= 0); mass rho0 dx^3, density rho0 = 1000 everywhere (LIGGGHTS
 // 'set meso_rho 1000'), at rest.
 //
-//   mode=match    the peer's numerics: Wendland C2, h = 1.3 dx (hFactor 1.3), Tait gamma 7,
+//   mode=match    the peer's numerics: Wendland C2, one constant h = 1.3 dx (hFactor 1.3,
+//                 smoothingLength constant: no grad-h term, as LIGGGHTS), Tait gamma 7,
 //                 rho0 1000, c0 = 32.85 m/s, artificial viscosity alpha 0.25 and no physical
 //                 viscosity (effects fluid artificialViscosity gravity walls), fixed
 //                 dt = 0.25 h / (1.1 c0) (adjustTimeStep false, deltaT).
@@ -19,7 +20,7 @@
 // LIGGGHTS's evolve their density by continuity ("dynamic boundary"). Same particles, different
 // wall model.
 //
-// Usage: bench_dambreak dx=0.02 steps=50 threads=1 mode=match warmup=3 [backup=0] [setup_only=1]
+// Usage: bench_dambreak dx=0.02 steps=50 threads=1 mode=match warmup=3 [backup=0] [skin=S] [setup_only=1]
 // (backup=0: without the blow-up guard's per-step copy of the state, system/sphSchemes/guard/backup)
 // Prints one "RESULT key=value ..." line (fluid particle-steps/s over the measured steps, after
 // `warmup` steps; neighbour evaluations/s = meanNeighbours x fluid x steps / s; VmHWM).
@@ -37,6 +38,7 @@ int main(int argc, char** argv) {
   const std::string mode = a.str("mode", "match");
   const bool setup_only = a.integer("setup_only", 0) != 0;
   const bool backup = a.integer("backup", 1) != 0;  // the guard's per-step copy of the state
+  const double skin = a.real("skin", -1.0);  // system/sphSchemes/parallel/neighbourSkin (< 0: the default)
   a.check_unused();
   if (mode != "match" && mode != "default") {
     std::fprintf(stderr, "mode must be match or default\n");
@@ -90,10 +92,12 @@ int main(int argc, char** argv) {
   SPHDEM_CHECK(s, sphdem_param_set_real(s, "system/sphSchemes/hFactor", hfac));
   SPHDEM_CHECK(s, sphdem_param_set_int(s, "system/sphSchemes/parallel/threads", threads));
   SPHDEM_CHECK(s, sphdem_param_set_bool(s, "system/sphSchemes/guard/backup", backup ? 1 : 0));
+  if (skin >= 0) SPHDEM_CHECK(s, sphdem_param_set_real(s, "system/sphSchemes/parallel/neighbourSkin", skin));
   double dt_fixed = 0;
   if (mode == "match") {
     SPHDEM_CHECK(s, sphdem_param_set_word(s, "constant/physicsProperties/effects", "(fluid artificialViscosity gravity walls)"));
     SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/physicsProperties/artificialViscosity/alpha", 0.25));
+    SPHDEM_CHECK(s, sphdem_param_set_word(s, "system/sphSchemes/smoothingLength", "constant"));
     dt_fixed = 0.25 * h / (1.1 * c0);
     SPHDEM_CHECK(s, sphdem_param_set_bool(s, "system/controlDict/adjustTimeStep", 0));
     SPHDEM_CHECK(s, sphdem_param_set_real(s, "system/controlDict/deltaT", dt_fixed));
@@ -111,6 +115,7 @@ int main(int argc, char** argv) {
   const auto& p1 = ms.p1;
   const double nb = nb_sum / steps;
   const double lost = scenes::info(s, "lost/fluid");
+  const double builds = scenes::info(s, "neighbourBuilds") - ms.builds0;
   const std::string effects = bench::info_text(s, "effects");
   std::string eff_word;
   for (char c : effects) eff_word += c == ' ' ? '+' : c;
@@ -134,6 +139,7 @@ int main(int argc, char** argv) {
       .add("peak_kib", rss)
       .add("kib_per_particle", static_cast<double>(rss) / static_cast<double>(nf))
       .add("lost", lost)
+      .add("neighbour_builds", builds)
       .add("effects", eff_word)
       .add("stages", bench::stage_shares(p0, p1, sec))
       .print();

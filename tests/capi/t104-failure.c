@@ -1,7 +1,8 @@
 /* t104: a numerical blow-up through the ABI. A step far beyond the stability limit (fixed deltaT)
  * makes the fluid explode; the guard stops it with SPHDEM_ERR_NUMERIC and a diagnosis naming the
  * particle, its position and the diverging term; the handle keeps the last good state, which can
- * still be copied out and written; any further step returns SPHDEM_ERR_FAILED. */
+ * still be copied out and written (bit for bit the state before the failed step, with either
+ * smoothing length); any further step returns SPHDEM_ERR_FAILED. */
 #include "cmocka_prelude.h"
 #include <math.h>
 #include <stdio.h>
@@ -23,8 +24,9 @@ static sphdem_solver *unit_box(const char *periodic) {
   return s;
 }
 
-static sphdem_solver *colliding_blobs(double dt, double speed) {
+static sphdem_solver *colliding_blobs(double dt, double speed, const char *smoothing_length) {
   sphdem_solver *s = unit_box("(x y z)");
+  assert_int_equal(sphdem_param_set_word(s, "system/sphSchemes/smoothingLength", smoothing_length), SPHDEM_OK);
   assert_int_equal(sphdem_param_set_bool(s, "system/controlDict/adjustTimeStep", 0), SPHDEM_OK);
   assert_int_equal(sphdem_param_set_real(s, "system/controlDict/deltaT", dt), SPHDEM_OK);
   enum { N = 8, NP = N * N * N };
@@ -43,20 +45,42 @@ static sphdem_solver *colliding_blobs(double dt, double speed) {
   return s;
 }
 
-static void test_blow_up_is_diagnosed(void **state) {
-  (void)state;
-  sphdem_solver *s = colliding_blobs(0.02, 5.0); /* ~4x the Courant limit 0.3 h/c_s, Mach 0.5 */
+/* the fluid's integrated and derived fields, as the state before a step (compared bit for bit) */
+static const char *const kFields[] = {"position", "velocity", "acceleration", "density", "densityRate",
+                                      "pressure", "smoothingLength", "omega"};
+enum { NFIELDS = sizeof kFields / sizeof kFields[0], MAXV = 3 * 512 };
+static void snapshot(sphdem_solver *s, double out[NFIELDS][MAXV]) {
+  for (int f = 0; f < NFIELDS; ++f) {
+    int64_t n = 0;
+    assert_int_equal(sphdem_field_copy(s, SPHDEM_PHASE_FLUID, kFields[f], NULL, 0, &n), SPHDEM_OK);
+    assert_true(n <= MAXV);
+    memset(out[f], 0, sizeof out[f]);
+    assert_int_equal(sphdem_field_copy(s, SPHDEM_PHASE_FLUID, kFields[f], out[f], n, &n), SPHDEM_OK);
+  }
+}
+
+static void blow_up(const char *smoothing_length) {
+  sphdem_solver *s = colliding_blobs(0.02, 5.0, smoothing_length); /* ~4x the Courant limit 0.3 h/c_s, Mach 0.5 */
   int rc = SPHDEM_OK;
   double t_good = 0;
+  static double before[NFIELDS][MAXV], after[NFIELDS][MAXV];
   for (int n = 0; n < 200 && rc == SPHDEM_OK; ++n) {
     sphdem_time(s, &t_good);
+    snapshot(s, before);
     rc = sphdem_step_once(s, 0.0, NULL);
   }
   assert_int_equal(rc, SPHDEM_ERR_NUMERIC);
   const char *msg = sphdem_last_error(s);
+  printf("%s: %s\n", smoothing_length, msg);
   assert_non_null(strstr(msg, "fluid particle id"));
   assert_non_null(strstr(msg, " at ("));
   assert_non_null(strstr(msg, "diverging term"));
+  /* the handle holds exactly the state before the failed step */
+  snapshot(s, after);
+  for (int f = 0; f < NFIELDS; ++f) {
+    if (memcmp(before[f], after[f], sizeof before[f]) != 0) printf("restored %s differs\n", kFields[f]);
+    assert_memory_equal(before[f], after[f], sizeof before[f]);
+  }
   char failure[2048];
   int64_t need = 0;
   assert_int_equal(sphdem_info_string(s, "failure", failure, sizeof failure, &need), SPHDEM_OK);
@@ -86,10 +110,21 @@ static void test_blow_up_is_diagnosed(void **state) {
   sphdem_destroy(&s);
 }
 
+static void test_blow_up_is_diagnosed(void **state) {
+  (void)state;
+  blow_up("variable");
+}
+
+/* (the guard's backup holds no h where it is constant, and no pressure: both come back exact) */
+static void test_blow_up_constant_h(void **state) {
+  (void)state;
+  blow_up("constant");
+}
+
 static void test_stable_run_survives(void **state) {
   (void)state;
   /* a gentle collision with a stable fixed step does not trip the guard */
-  sphdem_solver *s = colliding_blobs(1e-3, 0.3);
+  sphdem_solver *s = colliding_blobs(1e-3, 0.3, "variable");
   for (int n = 0; n < 40; ++n) assert_int_equal(sphdem_step_once(s, 0.0, NULL), SPHDEM_OK);
   sphdem_destroy(&s);
 }
@@ -154,6 +189,7 @@ static void test_restore_after_removal(void **state) {
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_blow_up_is_diagnosed),
+      cmocka_unit_test(test_blow_up_constant_h),
       cmocka_unit_test(test_stable_run_survives),
       cmocka_unit_test(test_restore_after_removal),
   };

@@ -24,13 +24,15 @@ setdict "$b" system/controlDict endTime "$END"
 "$SPHDEM_BIN/sphdemRun" -case "$b" > "$b/log.2" 2>&1 || fail "restart"
 grep -q "Start time $SPLIT," "$b/log.2" || fail "the restart did not start from the latest time"
 for grp in fluid grains; do
+  # (a case without grains has no grain group)
+  h5ls "$a/$END/particles.h5/$grp/id" > /dev/null 2>&1 || { [ "$grp" = grains ] && continue; fail "no /$grp in the final file"; }
   for ds in id position velocity density acceleration; do
     [ "$grp" = grains ] && [ "$ds" = density ] && continue
     h5diff "$a/$END/particles.h5" "$b/$END/particles.h5" "/$grp/$ds" "/$grp/$ds" > /dev/null 2>&1 ||
       fail "/$grp/$ds differs between the uninterrupted and the restarted run"
   done
 done
-echo "restart $CASE: bitwise identical final state at t = $END (fluid and grains), split at $SPLIT"
+echo "restart $CASE: bitwise identical final state at t = $END (fluid and any grains), split at $SPLIT"
 # with contacts in the scene, show that they acted
 if grep -q contacts "$a/constant/physicsProperties"; then
   /usr/bin/python3 -c "

@@ -4,7 +4,8 @@
 // then hold P = rho_f g (H - z) within 2 % below the top two particle layers, with every speed
 // below 1 % of c_s. Checked at two resolutions and with both kernels. A second check runs the
 // column undamped for 80 ms (~26 acoustic periods 4H/c_s): it must stay at rest, which guards the
-// time integrator against the slow acoustic instability of density kicks (see solver.hpp).
+// time integrator against the slow acoustic instability of density kicks (see solver.hpp). The
+// relaxed column is checked again with smoothingLength constant.
 #include <algorithm>
 #include <cmath>
 
@@ -12,11 +13,18 @@
 #include "core/cmocka_cxx.hpp"
 
 static void run(int NX, const char* kernel, double* max_err, double* max_speed_ratio, bool damped = true,
-                double tend = 0.04) {
+                double tend = 0.04, bool h_const = false) {
   scenes::Column c;
   c.NX = NX;
   sphdem_solver* s = scenes::column_solver(c, damped ? "(fluid viscosity gravity walls damping)" : "(fluid viscosity gravity walls)");
   SPHDEM_CHECK(s, sphdem_param_set_word(s, "system/sphSchemes/kernel", kernel));
+  if (h_const) {
+    // one smoothing length h = 1.5 D: particles of one mass rho_0 D^3 (the hydrostatic densities kept)
+    SPHDEM_CHECK(s, sphdem_param_set_word(s, "system/sphSchemes/smoothingLength", "constant"));
+    const double D = c.L / NX;
+    std::vector<double> m(scenes::field(s, SPHDEM_PHASE_FLUID, "mass").size(), c.rho0 * D * D * D);
+    SPHDEM_CHECK(s, sphdem_field_set(s, SPHDEM_PHASE_FLUID, "mass", m.data(), (int64_t)m.size()));
+  }
   if (damped) {
     SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/physicsProperties/damping/timeScale", 2e-3));
     SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/physicsProperties/damping/endTime", 0.03));
@@ -38,8 +46,8 @@ static void run(int NX, const char* kernel, double* max_err, double* max_speed_r
     e = std::max(e, std::abs(P[i] - Pex) / Pex);
     ++counted;
   }
-  std::printf("hydrostatic NX=%d %s %s t=%.3f s: max |P - rho g (H - z)| / (rho g (H - z)) = %.4f over %d particles, max|v|/c_s = %.2e\n",
-              NX, kernel, damped ? "relaxed" : "undamped", t, e, counted, vmax / c.cs);
+  std::printf("hydrostatic NX=%d %s %s%s t=%.3f s: max |P - rho g (H - z)| / (rho g (H - z)) = %.4f over %d particles, max|v|/c_s = %.2e\n",
+              NX, kernel, damped ? "relaxed" : "undamped", h_const ? " constant h" : "", t, e, counted, vmax / c.cs);
   assert_true(counted > 0);
   *max_err = e;
   *max_speed_ratio = vmax / c.cs;
@@ -65,6 +73,14 @@ static void test_wendland_nx14(void**) {
   assert_true(v < 0.01);
 }
 
+// smoothingLength constant (no grad-h term, the configuration of LIGGGHTS's SPH)
+static void test_wendland_nx10_constant_h(void**) {
+  double e, v;
+  run(10, "wendlandC2", &e, &v, true, 0.04, true);
+  assert_true(e < 0.02);
+  assert_true(v < 0.01);
+}
+
 static void test_undamped_stays_at_rest(void**) {
   double e, v;
   run(10, "wendlandC2", &e, &v, false, 0.08);
@@ -74,6 +90,7 @@ static void test_undamped_stays_at_rest(void**) {
 
 int main() {
   const CMUnitTest tests[] = {cmocka_unit_test(test_wendland_nx10), cmocka_unit_test(test_cubic_nx10),
-                              cmocka_unit_test(test_wendland_nx14), cmocka_unit_test(test_undamped_stays_at_rest)};
+                              cmocka_unit_test(test_wendland_nx14), cmocka_unit_test(test_wendland_nx10_constant_h),
+                              cmocka_unit_test(test_undamped_stays_at_rest)};
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

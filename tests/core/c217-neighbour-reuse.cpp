@@ -1,0 +1,199 @@
+// c217: the fluid's neighbour structure reused across steps (system/sphSchemes/parallel/
+// neighbourSkin) gives the run that searches every step (neighbourSkin 0), up to the rounding of a
+// different summation order: a small dam break (walls on every side, the fluid accelerating) and a
+// fluid layer sliding over a floor through periodic faces (wraps, fast drift), each with the
+// variable smoothing length and with smoothingLength constant. Both scenes must rebuild for the
+// drift (not only at the re-sorts), and reuse the structure in between.
+// Also: smoothingLength constant holds h = hFactor (m/rho_0)^(1/3) and Omega = 1 while the
+// density changes, and refuses coupling and particles of different masses, naming the keyword.
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <string>
+
+#include "common/scenes.hpp"
+#include "core/cmocka_cxx.hpp"
+
+namespace {
+
+constexpr double kD = 0.01, kRho0 = 1000.0;
+
+struct Scene {
+  bool periodic_x = false;  // the sliding layer (else the dam break)
+  bool h_const = false;
+  double skin = -1;  // < 0: the default
+  int steps = 300;
+  int sort_interval = 1000;  // (rebuilds then come from the drift)
+};
+
+void add_box(std::vector<double>& x, double x0, double x1, double y0, double y1, double z0, double z1) {
+  for (double z = z0 + 0.5 * kD; z < z1; z += kD)
+    for (double y = y0 + 0.5 * kD; y < y1; y += kD)
+      for (double xx = x0 + 0.5 * kD; xx < x1; xx += kD) x.insert(x.end(), {xx, y, z});
+}
+
+sphdem_solver* make(const Scene& sc) {
+  sphdem_solver* s = nullptr;
+  SPHDEM_CHECK(s, sphdem_create(&s));
+  const double W = 0.05, X = sc.periodic_x ? 0.2 : 0.3, Z = 0.3;
+  const double lo[3] = {sc.periodic_x ? 0.0 : -4 * kD, 0.0, -4 * kD}, hi[3] = {sc.periodic_x ? X : X + 4 * kD, W, Z};
+  SPHDEM_CHECK(s, sphdem_param_set_vector(s, "constant/domain/min", lo));
+  SPHDEM_CHECK(s, sphdem_param_set_vector(s, "constant/domain/max", hi));
+  SPHDEM_CHECK(s, sphdem_param_set_word(s, "constant/domain/periodic", sc.periodic_x ? "(x y)" : "(y)"));
+  SPHDEM_CHECK(s, sphdem_param_set_word(s, "constant/domain/lostParticles", "remove"));
+  SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/transportProperties/rho", kRho0));
+  SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/transportProperties/soundSpeed", 20.0));
+  SPHDEM_CHECK(s, sphdem_param_set_word(s, "constant/physicsProperties/effects", "(fluid viscosity artificialViscosity gravity walls)"));
+  SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/physicsProperties/artificialViscosity/alpha", 0.1));
+  SPHDEM_CHECK(s, sphdem_param_set_real(s, "system/sphSchemes/hFactor", 1.3));
+  SPHDEM_CHECK(s, sphdem_param_set_int(s, "system/sphSchemes/parallel/sortInterval", sc.sort_interval));
+  if (sc.h_const) SPHDEM_CHECK(s, sphdem_param_set_word(s, "system/sphSchemes/smoothingLength", "constant"));
+  if (sc.skin >= 0) SPHDEM_CHECK(s, sphdem_param_set_real(s, "system/sphSchemes/parallel/neighbourSkin", sc.skin));
+  std::vector<double> fx, wx, v;
+  if (sc.periodic_x) {
+    add_box(fx, 0.0, X, 0.0, W, 0.0, 0.06);
+    add_box(wx, 0.0, X, 0.0, W, -3 * kD, 0.0);
+    for (std::size_t i = 0; i < fx.size() / 3; ++i) v.insert(v.end(), {1.5, 0.4, 0.0});  // crosses both periodic faces
+  } else {
+    add_box(fx, 0.0, 0.1, 0.0, W, 0.0, 0.2);
+    add_box(wx, -3 * kD, X + 3 * kD, 0.0, W, -3 * kD, 0.0);  // floor
+    add_box(wx, -3 * kD, 0.0, 0.0, W, 0.0, Z - kD);           // left
+    add_box(wx, X, X + 3 * kD, 0.0, W, 0.0, Z - kD);          // right
+  }
+  const std::size_t nf = fx.size() / 3, nw = wx.size() / 3;
+  std::vector<double> fm(nf, kRho0 * kD * kD * kD), wm(nw, kRho0 * kD * kD * kD);
+  SPHDEM_CHECK(s, sphdem_fluid_add(s, (int64_t)nf, fx.data(), v.empty() ? nullptr : v.data(), fm.data(), nullptr, nullptr));
+  SPHDEM_CHECK(s, sphdem_walls_add(s, (int64_t)nw, wx.data(), wm.data(), nullptr, nullptr));
+  SPHDEM_CHECK(s, sphdem_initialize(s));
+  return s;
+}
+
+struct Outcome {
+  std::vector<double> x;
+  double builds = 0;
+  double vmax = 0;
+};
+
+Outcome run(const Scene& sc) {
+  sphdem_solver* s = make(sc);
+  const double b0 = scenes::info(s, "neighbourBuilds");
+  for (int i = 0; i < sc.steps; ++i) SPHDEM_CHECK(s, sphdem_step_once(s, 0, nullptr));
+  Outcome o;
+  o.builds = scenes::info(s, "neighbourBuilds") - b0;
+  o.x = scenes::field(s, SPHDEM_PHASE_FLUID, "position");  // (in id order)
+  const auto v = scenes::field(s, SPHDEM_PHASE_FLUID, "velocity");
+  for (std::size_t i = 0; i < v.size() / 3; ++i)
+    o.vmax = std::max(o.vmax, std::sqrt(v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1] + v[3 * i + 2] * v[3 * i + 2]));
+  sphdem_destroy(&s);
+  return o;
+}
+
+// largest position difference between two runs, in lattice spacings (a periodic wrap of one run
+// and not the other would show as a box length)
+double max_diff(const Outcome& a, const Outcome& b) {
+  assert_int_equal(a.x.size(), b.x.size());
+  double d = 0;
+  for (std::size_t i = 0; i < a.x.size(); ++i) d = std::max(d, std::abs(a.x[i] - b.x[i]));
+  return d / kD;
+}
+
+void compare(bool periodic_x, bool h_const) {
+  Scene sc;
+  sc.periodic_x = periodic_x;
+  sc.h_const = h_const;
+  sc.skin = 0;
+  const Outcome every = run(sc);
+  sc.skin = -1;
+  const Outcome dflt = run(sc);
+  sc.skin = 0.2;
+  const Outcome wide = run(sc);
+  const double d1 = max_diff(every, dflt), d2 = max_diff(every, wide);
+  std::printf("%s, h %s: %d steps, max |v| %.3f m/s; builds: %.0f searching every step, %.0f with the default skin, "
+              "%.0f with skin 0.2; max position difference %.2e and %.2e lattice spacings\n",
+              periodic_x ? "sliding periodic layer" : "dam break", h_const ? "constant" : "variable", sc.steps,
+              every.vmax, every.builds, dflt.builds, wide.builds, d1, d2);
+  assert_true(every.builds == sc.steps);
+  // reused, and rebuilt for the drift (no re-sort in these runs)
+  assert_true(dflt.builds > 1 && dflt.builds < 0.5 * sc.steps);
+  assert_true(wide.builds >= 1 && wide.builds < dflt.builds);
+  // the same motion: rounding only (a pair missed for one step moves particles by far more)
+  assert_true(d1 < 1e-9);
+  assert_true(d2 < 1e-9);
+}
+
+void test_dambreak_variable_h(void**) { compare(false, false); }
+void test_dambreak_constant_h(void**) { compare(false, true); }
+void test_sliding_layer_variable_h(void**) { compare(true, false); }
+void test_sliding_layer_constant_h(void**) { compare(true, true); }
+
+// smoothingLength constant: h = hFactor D everywhere and Omega = 1 while the density departs from rho_0
+void test_constant_h_fields(void**) {
+  Scene sc;
+  sc.h_const = true;
+  sphdem_solver* s = make(sc);
+  for (int i = 0; i < 100; ++i) SPHDEM_CHECK(s, sphdem_step_once(s, 0, nullptr));
+  const auto h = scenes::field(s, SPHDEM_PHASE_FLUID, "smoothingLength");
+  const auto om = scenes::field(s, SPHDEM_PHASE_FLUID, "omega");
+  const auto rho = scenes::field(s, SPHDEM_PHASE_FLUID, "density");
+  const double h0 = 1.3 * std::cbrt(kD * kD * kD);
+  double dh = 0, dom = 0, drho = 0;
+  for (std::size_t i = 0; i < h.size(); ++i) {
+    dh = std::max(dh, std::abs(h[i] - h0));
+    dom = std::max(dom, std::abs(om[i] - 1.0));
+    drho = std::max(drho, std::abs(rho[i] / kRho0 - 1.0));
+  }
+  std::printf("constant h: max |h - 1.3 D| = %.1e m, max |Omega - 1| = %.1e, max |rho/rho0 - 1| = %.2e\n", dh, dom, drho);
+  assert_true(dh == 0.0);
+  assert_true(dom == 0.0);
+  assert_true(drho > 1e-3);  // (the density did change: variable h would have followed it)
+  sphdem_destroy(&s);
+}
+
+void expect_init_error(sphdem_solver* s, const char* needle) {
+  const int rc = sphdem_initialize(s);
+  const std::string msg = sphdem_last_error(s);
+  std::printf("initialize: %d, %s\n", rc, msg.c_str());
+  assert_int_not_equal(rc, SPHDEM_OK);
+  assert_non_null(std::strstr(msg.c_str(), "smoothingLength"));
+  assert_non_null(std::strstr(msg.c_str(), needle));
+  sphdem_destroy(&s);
+}
+
+void test_constant_h_refuses_two_masses(void**) {
+  sphdem_solver* s = nullptr;
+  SPHDEM_CHECK(s, sphdem_create(&s));
+  const double lo[3] = {0, 0, 0}, hi[3] = {1, 1, 1};
+  SPHDEM_CHECK(s, sphdem_param_set_vector(s, "constant/domain/min", lo));
+  SPHDEM_CHECK(s, sphdem_param_set_vector(s, "constant/domain/max", hi));
+  SPHDEM_CHECK(s, sphdem_param_set_word(s, "constant/physicsProperties/effects", "(fluid)"));
+  SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/transportProperties/soundSpeed", 10.0));
+  SPHDEM_CHECK(s, sphdem_param_set_word(s, "system/sphSchemes/smoothingLength", "constant"));
+  const double x[6] = {0.5, 0.5, 0.5, 0.51, 0.5, 0.5}, m[2] = {1e-3, 2e-3};
+  SPHDEM_CHECK(s, sphdem_fluid_add(s, 2, x, nullptr, m, nullptr, nullptr));
+  expect_init_error(s, "one mass");
+}
+
+void test_constant_h_refuses_coupling(void**) {
+  sphdem_solver* s = nullptr;
+  SPHDEM_CHECK(s, sphdem_create(&s));
+  const double lo[3] = {0, 0, 0}, hi[3] = {1, 1, 1};
+  SPHDEM_CHECK(s, sphdem_param_set_vector(s, "constant/domain/min", lo));
+  SPHDEM_CHECK(s, sphdem_param_set_vector(s, "constant/domain/max", hi));
+  SPHDEM_CHECK(s, sphdem_param_set_word(s, "constant/physicsProperties/effects", "(fluid grains coupling drag)"));
+  SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/transportProperties/soundSpeed", 10.0));
+  SPHDEM_CHECK(s, sphdem_param_set_word(s, "system/sphSchemes/smoothingLength", "constant"));
+  const double x[3] = {0.5, 0.5, 0.5}, m[1] = {1e-3}, xg[3] = {0.5, 0.5, 0.6}, d[1] = {1e-3};
+  SPHDEM_CHECK(s, sphdem_fluid_add(s, 1, x, nullptr, m, nullptr, nullptr));
+  SPHDEM_CHECK(s, sphdem_grains_add(s, 1, xg, nullptr, d, nullptr, nullptr));
+  expect_init_error(s, "coupling");
+}
+
+}  // namespace
+
+int main() {
+  const CMUnitTest tests[] = {cmocka_unit_test(test_dambreak_variable_h), cmocka_unit_test(test_dambreak_constant_h),
+                              cmocka_unit_test(test_sliding_layer_variable_h), cmocka_unit_test(test_sliding_layer_constant_h),
+                              cmocka_unit_test(test_constant_h_fields), cmocka_unit_test(test_constant_h_refuses_two_masses),
+                              cmocka_unit_test(test_constant_h_refuses_coupling)};
+  return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
