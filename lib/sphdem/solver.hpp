@@ -266,6 +266,7 @@ class Solver {
     std::uint64_t built_gen = ~std::uint64_t{0};
     bool reused = false;
     long long builds = 0;
+    bool has_irho = true;  // irho is held (Morris viscosity, coupling)
     std::int32_t cell_of_slot(std::int32_t s) const { return grid.cell_of[order[s]]; }
     // The filters' masks (filter.hpp, MaskWriter) of each owned particle's gather, recorded by the
     // continuity pass and replayed by the momentum pass, from byte cmask_at[a]; of each wall slot's

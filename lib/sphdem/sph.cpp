@@ -80,7 +80,7 @@ void Solver::stage_fluid_eos() {
     if (i < 0) continue;  // walls: set by the wall pressure stage
     const double rho = fl_.rho[i], om = fl_.omega[i];
     p.rho[s] = rho;
-    p.irho[s] = 1.0 / rho;
+    if (p.has_irho) p.irho[s] = 1.0 / rho;
     p.P[s] = fl_.P[i];
     if (!uh) p.iomega[s] = 1.0 / om;
     // eps P/(Omega rho^2): with the P grad(eps)/rho force (body-force stage) the fluid feels
@@ -177,7 +177,11 @@ void Solver::build_fluid_pack() {
   p.grid.build_with(nc, pos_of, range, p.order, 2, nt);
   auto rs = [nc](std::vector<double>& v) { v.resize(nc); };
   rs(p.x); rs(p.y); rs(p.z); rs(p.vx); rs(p.vy); rs(p.vz); rs(p.m); rs(p.rho); rs(p.P);
-  rs(p.irho); rs(p.pterm); rs(p.fcut);
+  rs(p.pterm); rs(p.fcut);
+  // 1/rho per slot: read by the Morris viscosity and the coupling only
+  p.has_irho = (eff_.viscosity && mdl_.visc == ViscModel::Morris) || eff_.coupling;
+  if (p.has_irho) rs(p.irho);
+  else if (p.irho.capacity() > 0) std::vector<double>().swap(p.irho);
   // one smoothing length (smoothingLength constant): the loops take h, 1/h, 4h^2 and Omega = 1 as
   // scalars, and the pack holds no per-slot copies of them
   const bool uh = mdl_.h_const;
@@ -253,7 +257,7 @@ void Solver::build_fluid_pack() {
     p.vz[s] = u[2];
     p.P[s] = 0.0;
     p.rho[s] = mdl_.rho0;
-    p.irho[s] = 1.0 / mdl_.rho0;
+    if (p.has_irho) p.irho[s] = 1.0 / mdl_.rho0;
     p.pterm[s] = 0.0;
     wl_.P[w] = 0.0;  // (an image's wall is set too: the same value)
     wl_.rho[w] = mdl_.rho0;
@@ -409,7 +413,7 @@ void wall_loop(Solver& S, const Model& mdl, WallSet& wl, bool with_pressure, int
       const double rw = rho0 * std::pow(Pw / B + 1.0, igam);
       p.P[s] = Pw;
       p.rho[s] = rw;
-      p.irho[s] = 1.0 / rw;
+      if (p.has_irho) p.irho[s] = 1.0 / rw;
       p.pterm[s] = Pw / (rw * rw);
       wl.P[w] = Pw;
       wl.rho[w] = rw;
@@ -426,7 +430,7 @@ void wall_loop(Solver& S, const Model& mdl, WallSet& wl, bool with_pressure, int
     if (!with_pressure) continue;
     p.P[s] = p.P[o];
     p.rho[s] = p.rho[o];
-    p.irho[s] = p.irho[o];
+    if (p.has_irho) p.irho[s] = p.irho[o];
     p.pterm[s] = p.pterm[o];
   }
   if (!with_pressure) p.wmask_epoch = p.epoch;  // (this pack's masks recorded, or replayed)
@@ -581,7 +585,8 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum, con
       // (ha4: the support 4 h^2, for the neighbour count; the lists hold the skin's pairs too)
       const double ha = UH ? h_u : p.h[ka], iha = UH ? ih_u : p.ih[ka], ha4 = UH ? h4_u : 4.0 * ha * ha;
       const double vxa = p.vx[ka], vya = p.vy[ka], vza = p.vz[ka];
-      const double rhoa = p.rho[ka], irhoa = p.irho[ka], pa = p.pterm[ka], ioa = UH ? 1.0 : p.iomega[ka];
+      const double rhoa = p.rho[ka], irhoa = V == VK::Morris ? p.irho[ka] : 0.0, pa = p.pterm[ka];
+      const double ioa = UH ? 1.0 : p.iomega[ka];
       const int cnt = gather_replayed(p.grid, p.cell_of_slot(ka), nb, p.cmask.data() + p.cmask_at[a]);
       const std::int32_t* __restrict idx = nb.idx.data();
       const double *__restrict X = p.x.data(), *__restrict Y = p.y.data(), *__restrict Z = p.z.data();
@@ -627,8 +632,10 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum, con
           vz += sv * dz;
         }
         if constexpr (AV) {
-          const double w = vdotr / r;
-          const double av = mb * pp.alpha * (2.0 * pp.cs - 4.0 * w) * w / (rhoa + RHO[k]) * fbar;
+          // one division: q = 1/(r (rho_a + rho_b)) gives w = u_ab.r_ab/r and w/(rho_a + rho_b)
+          const double rs = rhoa + RHO[k], q = 1.0 / (r * rs);
+          const double w = vdotr * (q * rs);
+          const double av = mb * pp.alpha * (2.0 * pp.cs - 4.0 * w) * (vdotr * q) * fbar;
           const double sa = vdotr < 0.0 ? av : 0.0;
           vx += sa * dx;
           vy += sa * dy;
