@@ -159,29 +159,28 @@ void expect_init_error(sphdem_solver* s, const char* needle) {
   sphdem_destroy(&s);
 }
 
-void test_constant_h_refuses_two_masses(void**) {
+// a unit box with smoothingLength constant and the effects given, its particles not yet added
+sphdem_solver* constant_h_box(const char* effects) {
   sphdem_solver* s = nullptr;
   SPHDEM_CHECK(s, sphdem_create(&s));
   const double lo[3] = {0, 0, 0}, hi[3] = {1, 1, 1};
   SPHDEM_CHECK(s, sphdem_param_set_vector(s, "constant/domain/min", lo));
   SPHDEM_CHECK(s, sphdem_param_set_vector(s, "constant/domain/max", hi));
-  SPHDEM_CHECK(s, sphdem_param_set_word(s, "constant/physicsProperties/effects", "(fluid)"));
+  SPHDEM_CHECK(s, sphdem_param_set_word(s, "constant/physicsProperties/effects", effects));
   SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/transportProperties/soundSpeed", 10.0));
   SPHDEM_CHECK(s, sphdem_param_set_word(s, "system/sphSchemes/smoothingLength", "constant"));
+  return s;
+}
+
+void test_constant_h_refuses_two_masses(void**) {
+  sphdem_solver* s = constant_h_box("(fluid)");
   const double x[6] = {0.5, 0.5, 0.5, 0.51, 0.5, 0.5}, m[2] = {1e-3, 2e-3};
   SPHDEM_CHECK(s, sphdem_fluid_add(s, 2, x, nullptr, m, nullptr, nullptr));
   expect_init_error(s, "one mass");
 }
 
 void test_constant_h_refuses_coupling(void**) {
-  sphdem_solver* s = nullptr;
-  SPHDEM_CHECK(s, sphdem_create(&s));
-  const double lo[3] = {0, 0, 0}, hi[3] = {1, 1, 1};
-  SPHDEM_CHECK(s, sphdem_param_set_vector(s, "constant/domain/min", lo));
-  SPHDEM_CHECK(s, sphdem_param_set_vector(s, "constant/domain/max", hi));
-  SPHDEM_CHECK(s, sphdem_param_set_word(s, "constant/physicsProperties/effects", "(fluid grains coupling drag)"));
-  SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/transportProperties/soundSpeed", 10.0));
-  SPHDEM_CHECK(s, sphdem_param_set_word(s, "system/sphSchemes/smoothingLength", "constant"));
+  sphdem_solver* s = constant_h_box("(fluid grains coupling drag)");
   const double x[3] = {0.5, 0.5, 0.5}, m[1] = {1e-3}, xg[3] = {0.5, 0.5, 0.6}, d[1] = {1e-3};
   SPHDEM_CHECK(s, sphdem_fluid_add(s, 1, x, nullptr, m, nullptr, nullptr));
   SPHDEM_CHECK(s, sphdem_grains_add(s, 1, xg, nullptr, d, nullptr, nullptr));
