@@ -314,7 +314,10 @@ void Solver::resolve_model() {
   m.threads = static_cast<int>(p.integer("system/sphSchemes/parallel/threads"));
   m.sort_interval = static_cast<int>(p.integer("system/sphSchemes/parallel/sortInterval"));
   m.contact_skin = p.real("system/sphSchemes/parallel/contactSkin");
-  // (the coupling's passes search the fluid pack with their own cut-offs every step)
+  // With coupling the fluid's neighbour structure is searched every step: the coupling's grain
+  // queries search its grid from the grains' positions, and with the skin they visit larger cells
+  // and the skin's candidates, which cost the porous block more than the reuse saved (the 55k
+  // block at 2 threads: 0.682, 0.680 -> 0.659, 0.667 M particle-steps/s)
   m.fluid_skin = eff_.coupling ? 0.0 : p.real("system/sphSchemes/parallel/neighbourSkin");
   if (eff_.gravity) m.g = p.vector("constant/g/value"); else m.g = Vec3::Zero();
   if (eff_.fluid) {
@@ -556,6 +559,7 @@ void Solver::initialize() {
         fl_.rho[i] *= fl_.eps[i];
         fl_.m[i] *= fl_.eps[i];
       }
+      ++fluid_gen_;  // (the masses changed)
     }
     compute_forces();
     if (eff_.coupling) {
@@ -1402,7 +1406,9 @@ void Solver::field_set(Phase ph, const std::string& n, const double* in) {
     f.resize(N);
     for (std::size_t i = 0; i < N; ++i) f[o[i]] = in[i];
   };
-  if (ph != Phase::Grain) ++fluid_gen_;
+  // (the fluid's neighbour structure holds the positions, masses and wall velocities of its build;
+  // a velocity, a density or a force set here enters the next step's bounds or fields)
+  if ((ph == Phase::Fluid && (n == "position" || n == "mass")) || ph == Phase::Wall) ++fluid_gen_;
   if (ph == Phase::Fluid) {
     if (n == "position") get_v(fl_.x);
     else if (n == "velocity") get_v(fl_.v);

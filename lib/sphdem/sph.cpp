@@ -164,8 +164,9 @@ void Solver::build_fluid_pack() {
   ++p.builds;
   fluid_drift_ = 0;
   fluid_dh_ = 0;
-  double range = 2.0 * hmax + p.skin;
+  double range = 2.0 * hmax;
   if (eff_.coupling && mdl_.hc_constant) range = std::max(range, 2.0 * mdl_.hc);
+  range += p.skin;
   make_ghosts(fl_.x, box_, range, p.cand, false, nt);
   make_ghosts(wl_.x, box_, range, p.cand, true, nt);
   const std::size_t nc = p.cand.size();
