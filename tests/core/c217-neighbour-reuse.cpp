@@ -3,7 +3,8 @@
 // different summation order: a small dam break (walls on every side, the fluid accelerating) and a
 // fluid layer sliding over a floor through periodic faces (wraps, fast drift), each with the
 // variable smoothing length and with smoothingLength constant. Both scenes must rebuild for the
-// drift (not only at the re-sorts), and reuse the structure in between.
+// drift (not only at the re-sorts), and reuse the structure in between. A host's positions rebuild
+// it, its forces do not.
 // Also: smoothingLength constant holds h = hFactor (m/rho_0)^(1/3) and Omega = 1 while the
 // density changes, and refuses coupling and particles of different masses, naming the keyword.
 #include <algorithm>
@@ -159,6 +160,30 @@ void expect_init_error(sphdem_solver* s, const char* needle) {
   sphdem_destroy(&s);
 }
 
+// A host's field_set: positions rebuild the structure at the next step, external forces do not
+// (they change no field the structure holds).
+void test_host_fields(void**) {
+  Scene sc;
+  sphdem_solver* s = make(sc);
+  for (int i = 0; i < 3; ++i) SPHDEM_CHECK(s, sphdem_step_once(s, 0, nullptr));
+  auto builds_of_step = [&] {
+    const double b0 = scenes::info(s, "neighbourBuilds");
+    SPHDEM_CHECK(s, sphdem_step_once(s, 0, nullptr));
+    return scenes::info(s, "neighbourBuilds") - b0;
+  };
+  assert_true(builds_of_step() == 0);  // (at rest: reused)
+  std::vector<double> f(scenes::field(s, SPHDEM_PHASE_FLUID, "position").size(), 0.0);
+  f[2] = 1e-3;
+  SPHDEM_CHECK(s, sphdem_field_set(s, SPHDEM_PHASE_FLUID, "externalForce", f.data(), (int64_t)f.size()));
+  assert_true(builds_of_step() == 0);
+  std::vector<double> x = scenes::field(s, SPHDEM_PHASE_FLUID, "position");
+  x[0] += 0.5 * kD;  // one particle moved by half a spacing, far beyond half the skin
+  SPHDEM_CHECK(s, sphdem_field_set(s, SPHDEM_PHASE_FLUID, "position", x.data(), (int64_t)x.size()));
+  assert_true(builds_of_step() == 1);
+  assert_true(builds_of_step() == 0);
+  sphdem_destroy(&s);
+}
+
 // a unit box with smoothingLength constant and the effects given, its particles not yet added
 sphdem_solver* constant_h_box(const char* effects) {
   sphdem_solver* s = nullptr;
@@ -192,7 +217,7 @@ void test_constant_h_refuses_coupling(void**) {
 int main() {
   const CMUnitTest tests[] = {cmocka_unit_test(test_dambreak_variable_h), cmocka_unit_test(test_dambreak_constant_h),
                               cmocka_unit_test(test_sliding_layer_variable_h), cmocka_unit_test(test_sliding_layer_constant_h),
-                              cmocka_unit_test(test_constant_h_fields), cmocka_unit_test(test_constant_h_refuses_two_masses),
+                              cmocka_unit_test(test_host_fields), cmocka_unit_test(test_constant_h_fields), cmocka_unit_test(test_constant_h_refuses_two_masses),
                               cmocka_unit_test(test_constant_h_refuses_coupling)};
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
