@@ -527,7 +527,7 @@ void Solver::initialize() {
   }
   if (eff_.friction) ensure(gr_.hist, gr_.size(), std::vector<ContactHistory>());
   // wall smoothing length: from the wall particle spacing implied by its mass
-  for (std::size_t w = 0; w < wl_.size(); ++w) wl_.h[w] = mdl_.hfac * std::cbrt(wl_.m[w] / mdl_.rho0);
+  for (std::size_t w = 0; w < wl_.size(); ++w) wl_.h[w] = hfac_of(wl_.m[w]);
   if (eff_.fluid && mdl_.h_const) set_constant_h();
   // particles must start inside the domain
   for (std::size_t i = 0; i < fl_.size(); ++i)

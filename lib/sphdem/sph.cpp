@@ -24,6 +24,12 @@ namespace {
 // The work of one neighbour query besides its candidates and neighbours (the cell ranges it visits,
 // its own particle's data), added to each particle's cost in the pair loops' splits between threads.
 constexpr long long kQueryCost = 8;
+// The filters' cut-off r^2 < (2h + skin)^2: the support and the neighbour structure's skin (with
+// no skin, 4h^2 bit for bit: 2h is exact)
+inline double filter_cut2(double h, double skin) {
+  const double c = 2.0 * h + skin;
+  return c * c;
+}
 inline double powi7(double x) {
   const double x2 = x * x, x4 = x2 * x2;
   return x4 * x2 * x;
@@ -120,15 +126,13 @@ void Solver::stage_fluid_pack() {
       const double hs = fl_.h[i];
       p.h[s] = hs;
       p.ih[s] = 1.0 / hs;
-      // the filters' cut-off: the support and the skin
-      p.hh4[s] = skin > 0 ? (2.0 * hs + skin) * (2.0 * hs + skin) : 4.0 * hs * hs;
+      p.hh4[s] = filter_cut2(hs, skin);
     }
     const Vec3& v = fl_.v[i];  // v^{n+1/2}: the continuity pass drifts rho with it
     p.vx[s] = v[0];
     p.vy[s] = v[1];
     p.vz[s] = v[2];
-    p.rho[s] = fl_.rho[i] + dt_pending_ * fl_.drho[i];  // estimate, for Omega
-    p.P[s] = 0.0;
+    p.rho[s] = fl_.rho[i] + dt_pending_ * fl_.drho[i];  // estimate, for Omega (P: the EOS stage)
     if (has_eps) p.eps[s] = fl_.eps[i];
   }
 }
@@ -221,7 +225,7 @@ void Solver::build_fluid_pack() {
         const double hs = wl_.h[w];
         p.h[s] = hs;
         p.ih[s] = 1.0 / hs;
-        p.hh4[s] = skin > 0 ? (2.0 * hs + skin) * (2.0 * hs + skin) : 4.0 * hs * hs;
+        p.hh4[s] = filter_cut2(hs, skin);
         p.iomega[s] = 1.0;
       }
       p.P[s] = 0.0;
@@ -343,7 +347,7 @@ void wall_loop(Solver& S, const Model& mdl, WallSet& wl, bool with_pressure, int
   const bool replay = with_pressure || p.reused;
   const bool uh = mdl.h_const;  // one smoothing length: no per-slot 1/h, 4h^2 in the pack
   const double ih_u = uh ? 1.0 / mdl.h_uniform : 0.0;
-  const double h4_u = (2.0 * mdl.h_uniform + p.skin) * (2.0 * mdl.h_uniform + p.skin);  // (the filter's cut-off)
+  const double h4_u = filter_cut2(mdl.h_uniform, p.skin);
   if (replay && p.wmask_epoch != p.epoch)
     throw Error(Status::SPHDEM_ERR_INTERNAL, "wall pressure stage without the wall velocity stage's neighbour masks");
 #pragma omp parallel num_threads(nt)
@@ -458,7 +462,7 @@ namespace {
 template <class K, bool UH>
 void continuity_loop(Solver& S, const int nt, const double dt, const double h_u) {
   auto& p = S.fp_;
-  const double ih_u = 1.0 / h_u, h4_u = (2.0 * h_u + p.skin) * (2.0 * h_u + p.skin);  // (the filter's cut-off)
+  const double ih_u = 1.0 / h_u, h4_u = filter_cut2(h_u, p.skin);
   FluidSet& fl = S.fluid_mut();
   const std::int64_t n = static_cast<std::int64_t>(fl.size());
   // Contiguous ranges of particles of near-equal work, so that each thread keeps working on the
