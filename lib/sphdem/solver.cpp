@@ -661,6 +661,13 @@ double Solver::stable_dt(std::string* limiter) const {
   return dt;
 }
 
+namespace {
+// The components of a vector of Vec3 as one array of 3 n doubles (Eigen's fixed-size vectors hold
+// their three coefficients and nothing else).
+static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3 must be three packed doubles");
+inline double* vec_data(std::vector<Vec3>& v) { return v.empty() ? nullptr : v.data()->data(); }
+}  // namespace
+
 double Solver::step_once(double dt) {
   require_state_not_failed(state_);
   if (state_ != State::Initialized) throw Error(Status::SPHDEM_ERR_STATE, "step: initialize the solver first");
@@ -695,22 +702,43 @@ double Solver::step_once(double dt) {
     const bool rot = eff_.rotation();
     const bool sub = grains_move && eff_.contacts && mdl_.substeps > 1;
     const bool kick_grains = grains_move && !sub;
-    // (one parallel region for both sets: each region's fork and join is a cost of its own)
+    // (one parallel region for both sets: each region's fork and join is a cost of its own). The
+    // loops run over raw component arrays: through the vectors, every element reloaded the
+    // vectors' data pointers from the solver (the stores might alias them), which made the grains'
+    // kick and drift cost 4 ns a grain on one thread and more on two.
     double vmax2 = 0;  // the fluid's largest drift speed (the neighbour structure's reuse bound)
+    double* __restrict fv = vec_data(fl_.v);
+    double* __restrict fx = vec_data(fl_.x);
+    const double* __restrict fa = vec_data(fl_.a);
+    double* __restrict gv = vec_data(gr_.v);
+    double* __restrict gx = vec_data(gr_.x);
+    const double* __restrict ga = vec_data(gr_.a);
+    double* __restrict gw = rot ? vec_data(gr_.w) : nullptr;
+    const double* __restrict gal = rot ? vec_data(gr_.alpha) : nullptr;
 #pragma omp parallel num_threads(threads_for(nf + (kick_grains ? ng : 0), nt)) reduction(max : vmax2)
     {
 #pragma omp for schedule(static) nowait
       for (std::int64_t i = 0; i < nf; ++i) {
-        fl_.v[i] += half * fl_.a[i];
-        fl_.x[i] += dt * fl_.v[i];
-        vmax2 = std::max(vmax2, fl_.v[i].squaredNorm());
+        double s2 = 0;
+        for (int c = 0; c < 3; ++c) {
+          const std::int64_t k = 3 * i + c;
+          const double v = fv[k] + half * fa[k];
+          fv[k] = v;
+          fx[k] += dt * v;
+          s2 += v * v;
+        }
+        vmax2 = std::max(vmax2, s2);
       }
       if (kick_grains) {
-#pragma omp for schedule(static) nowait
-        for (std::int64_t i = 0; i < ng; ++i) {
-          gr_.v[i] += half * gr_.a[i];
-          gr_.x[i] += dt * gr_.v[i];
-          if (rot) gr_.w[i] += half * gr_.alpha[i];
+#pragma omp for simd schedule(static) nowait
+        for (std::int64_t k = 0; k < 3 * ng; ++k) {
+          const double v = gv[k] + half * ga[k];
+          gv[k] = v;
+          gx[k] += dt * v;
+        }
+        if (rot) {
+#pragma omp for simd schedule(static) nowait
+          for (std::int64_t k = 0; k < 3 * ng; ++k) gw[k] += half * gal[k];
         }
       }
     }
@@ -740,15 +768,23 @@ double Solver::step_once(double dt) {
     tm = std::make_unique<ScopedTimer>(prof_["integrate"]);
     const bool grains_move_now = eff_.grains && t_ >= mdl_.release_time;
     const bool kick_grains_now = grains_move_now && kick_grains;
+    // (the re-sort may have moved the arrays: their data pointers again)
+    fv = vec_data(fl_.v);
+    fa = vec_data(fl_.a);
+    gv = vec_data(gr_.v);
+    ga = vec_data(gr_.a);
+    gw = rot ? vec_data(gr_.w) : nullptr;
+    gal = rot ? vec_data(gr_.alpha) : nullptr;
 #pragma omp parallel num_threads(threads_for(nf + (kick_grains_now ? ng : 0), nt))
     {
-#pragma omp for schedule(static) nowait
-      for (std::int64_t i = 0; i < nf; ++i) fl_.v[i] += half * fl_.a[i];
+#pragma omp for simd schedule(static) nowait
+      for (std::int64_t k = 0; k < 3 * nf; ++k) fv[k] += half * fa[k];
       if (kick_grains_now) {
-#pragma omp for schedule(static) nowait
-        for (std::int64_t i = 0; i < ng; ++i) {
-          gr_.v[i] += half * gr_.a[i];
-          if (rot) gr_.w[i] += half * gr_.alpha[i];
+#pragma omp for simd schedule(static) nowait
+        for (std::int64_t k = 0; k < 3 * ng; ++k) gv[k] += half * ga[k];
+        if (rot) {
+#pragma omp for simd schedule(static) nowait
+          for (std::int64_t k = 0; k < 3 * ng; ++k) gw[k] += half * gal[k];
         }
       }
     }
@@ -803,16 +839,23 @@ void Solver::wrap_periodic() {
   if (!box_.periodic[0] && !box_.periodic[1] && !box_.periodic[2]) return;
   const Vec3 L = box_.length();
   const int nt = resolve_threads(mdl_.threads);
+  // (the box in locals and the positions as a raw array: through the vector and the box members
+  // every element reloaded them)
+  const bool per[3] = {box_.periodic[0], box_.periodic[1], box_.periodic[2]};
+  const double lo[3] = {box_.lo[0], box_.lo[1], box_.lo[2]}, hi[3] = {box_.hi[0], box_.hi[1], box_.hi[2]};
+  const double len[3] = {L[0], L[1], L[2]};
   auto wrap = [&](std::vector<Vec3>& xs) {
     const std::int64_t n = static_cast<std::int64_t>(xs.size());
+    double* __restrict X = vec_data(xs);
     int moved = 0;
 #pragma omp parallel for schedule(static) num_threads(threads_for(n, nt)) reduction(| : moved)
     for (std::int64_t i = 0; i < n; ++i) {
-      Vec3& x = xs[i];
       for (int ax = 0; ax < 3; ++ax) {
-        if (!box_.periodic[ax]) continue;
-        while (x[ax] < box_.lo[ax]) { x[ax] += L[ax]; moved = 1; }
-        while (x[ax] >= box_.hi[ax]) { x[ax] -= L[ax]; moved = 1; }
+        if (!per[ax]) continue;
+        double& x = X[3 * i + ax];
+        if (x >= lo[ax] && x < hi[ax]) continue;
+        while (x < lo[ax]) { x += len[ax]; moved = 1; }
+        while (x >= hi[ax]) { x -= len[ax]; moved = 1; }
       }
     }
     return moved != 0;
