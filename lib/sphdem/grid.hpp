@@ -94,8 +94,8 @@ class CellGrid {
   double cell = 1.0, inv_cell = 1.0;
   int nx = 0, ny = 0, nz = 0;
   std::vector<std::int32_t> start;  // size ncells + 1
-  // cell_of: per input point, its cell (kept until the next build); fill_: scratch, a row of cell
-  // offsets per thread
+  // cell_of: per input point, its cell (kept until the next build); fill_: scratch of the threaded
+  // sort, a row of cell offsets per thread
   std::vector<std::int32_t> cell_of, fill_;
 
  private:
@@ -162,12 +162,18 @@ void CellGrid::build_with(std::size_t n, PosAt&& pos_at, double range, std::vect
     k = std::min(std::max(k, 0), nz - 1);
     cell_of[q] = static_cast<std::int32_t>((static_cast<std::int64_t>(k) * ny + j) * nx + i);
   }
-  // stable counting sort
-  if (nt < 2 || nc > 2 * ni) {
+  // stable counting sort. One thread, or more cells than half the points (the threads' rows of
+  // cell offsets would outweigh the points: with the half-size cells of the fluid pack, a row per
+  // thread of 619k cells for 441k candidates in a 300k dam break, 2.5 MB each, a part of the peak):
+  // in place, start[c] as the cell's cursor and shifted back afterwards, no scratch.
+  if (nt < 2 || 2 * nc > ni) {
+    if (fill_.capacity() > 0) std::vector<std::int32_t>().swap(fill_);
     for (std::size_t q = 0; q < n; ++q) ++start[cell_of[q] + 1];
     for (std::int64_t c = 0; c < nc; ++c) start[c + 1] += start[c];
-    fill_.assign(start.begin(), start.end() - 1);
-    for (std::size_t q = 0; q < n; ++q) order[fill_[cell_of[q]]++] = static_cast<std::int32_t>(q);
+    for (std::size_t q = 0; q < n; ++q) order[start[cell_of[q]]++] = static_cast<std::int32_t>(q);
+    // start[c] is now the end of cell c, the start of cell c + 1
+    for (std::int64_t c = nc - 1; c > 0; --c) start[c] = start[c - 1];
+    start[0] = 0;
     return;
   }
   // The same order from nt threads: thread t counts the cells of its contiguous chunk of points

@@ -177,6 +177,7 @@ class Solver {
   void compute_forces();
   void check_state();  // blow-up guard; throws NumericError
   void build_fluid_pack();
+  std::size_t compact_fluid_pack(std::size_t nc0, int nt);
   void fluid_eos_state();
   void set_constant_h();
   double hfac_of(double mass) const;
@@ -252,8 +253,8 @@ class Solver {
     std::vector<std::int32_t> wall_slots;    // packed slots of the walls near the fluid (not images)
     std::vector<std::int32_t> wall_images;   // packed slots of the walls' periodic images
     std::vector<std::int32_t> wall_primary;  // per wall: its own packed slot
-    std::vector<std::int32_t> fcount;      // fluid slots before each slot (running count)
-    std::vector<std::uint8_t> wall_active;  // per slot: a wall with fluid in its candidate ranges
+    std::vector<std::int32_t> fcount;      // (build scratch: running counts of fluid and kept slots)
+    std::vector<std::uint8_t> wall_active;  // (build scratch: per slot, a wall with fluid in its ranges)
     std::vector<PackSource> cand;
     std::vector<std::int32_t> order;
     CellGrid grid;

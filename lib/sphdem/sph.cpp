@@ -137,6 +137,49 @@ void Solver::stage_fluid_pack() {
   }
 }
 
+// Drops from the pack's order the walls none of whose copies has a fluid slot in the cells within
+// reach, and renumbers the grid's cell starts; returns the number of slots left.
+std::size_t Solver::compact_fluid_pack(std::size_t nc0, int nt) {
+  FluidPacked& p = fp_;
+  const std::size_t nw = wl_.size();
+  if (nw == 0) return nc0;
+  const std::int64_t n0 = static_cast<std::int64_t>(nc0);
+  std::vector<std::int32_t>& run = p.fcount;  // fluid slots before each slot, then kept slots
+  run.resize(nc0 + 1);
+  run[0] = 0;
+  for (std::size_t s = 0; s < nc0; ++s) run[s + 1] = run[s] + (p.cand[p.order[s]].src >= 0 ? 1 : 0);
+  std::vector<std::uint8_t>& near = p.wall_active;  // per slot: a wall with fluid within reach
+  near.assign(nc0, 0);
+#pragma omp parallel for schedule(dynamic, 256) num_threads(nt)
+  for (std::int64_t s = 0; s < n0; ++s) {
+    if (p.cand[p.order[s]].src >= 0) continue;
+    bool any = false;
+    p.grid.for_ranges_cell(p.cell_of_slot(static_cast<std::int32_t>(s)), [&](std::int32_t b, std::int32_t e) {
+      any = any || run[e] > run[b];
+    });
+    near[s] = any ? 1 : 0;
+  }
+  std::vector<std::uint8_t> keep_wall(nw, 0);
+  for (std::size_t s = 0; s < nc0; ++s)
+    if (near[s]) keep_wall[-1 - p.cand[p.order[s]].src] = 1;
+  // kept slots in order; run[s] becomes the number kept before slot s
+  std::size_t k = 0;
+  for (std::size_t s = 0; s < nc0; ++s) {
+    run[s] = static_cast<std::int32_t>(k);
+    const std::int32_t src = p.cand[p.order[s]].src;
+    if (src >= 0 || keep_wall[-1 - src]) p.order[k++] = p.order[s];
+  }
+  run[nc0] = static_cast<std::int32_t>(k);
+  if (k != nc0) {
+    p.order.resize(k);
+    for (auto& st : p.grid.start) st = run[st];
+  }
+  // (scratch: released before the pack's fields and masks are allocated, a part of the peak)
+  std::vector<std::int32_t>().swap(run);
+  std::vector<std::uint8_t>().swap(near);
+  return k;
+}
+
 // The candidates (owned particles, walls, periodic images) in cell order, their constant fields,
 // the walls near the fluid and the room for the filters' masks.
 void Solver::build_fluid_pack() {
@@ -173,13 +216,21 @@ void Solver::build_fluid_pack() {
   range += p.skin;
   make_ghosts(fl_.x, box_, range, p.cand, false, nt);
   make_ghosts(wl_.x, box_, range, p.cand, true, nt);
-  const std::size_t nc = p.cand.size();
+  const std::size_t nc0 = p.cand.size();
   const Vec3 L = box_.length();
   auto pos_of = [&](std::size_t c) -> Vec3 {
     const PackSource& s = p.cand[c];
     return image_position(s.src >= 0 ? fl_.x[s.src] : wl_.x[-1 - s.src], s, L);
   };
-  p.grid.build_with(nc, pos_of, range, p.order, 2, nt);
+  p.grid.build_with(nc0, pos_of, range, p.order, 2, nt);
+  // Walls with no fluid slot in the cells within reach have nothing to extrapolate from and are
+  // within no fluid particle's reach (the same cells, seen from the fluid): they leave the pack
+  // before its fields are allocated (in a dam break most of the tank is dry: at dx = 0.013 m
+  // 100,844 of 141,344 walls). Dropping them keeps the order of the other slots, so every list, and
+  // every sum, is the one the whole pack gave. A wall stays with all its periodic images when any of
+  // them is near the fluid (an image takes its wall's values). A running count of fluid slots tells
+  // whether a candidate range holds fluid: exact, since the ranges are those the wall stages search.
+  const std::size_t nc = compact_fluid_pack(nc0, nt);
   auto rs = [nc](std::vector<double>& v) { v.resize(nc); };
   rs(p.x); rs(p.y); rs(p.z); rs(p.vx); rs(p.vy); rs(p.vz); rs(p.m); rs(p.rho); rs(p.P);
   rs(p.pterm); rs(p.fcut);
@@ -233,55 +284,28 @@ void Solver::build_fluid_pack() {
       if (has_eps) p.eps[s] = 1.0;
     }
   }
-  // Walls with no fluid slot in the cells within reach have nothing to extrapolate from: the wall
-  // stages would give them vg = u and P = 0 (rho = rho0). They are set so here, once per build (the
-  // reach holds the skin: no fluid comes within their support before the next build), and only the
-  // walls near the fluid are passed to the wall stages (in a dam break most of the tank is dry). A
-  // running count of fluid slots tells whether a candidate range holds fluid: exact, since the
-  // ranges are those the wall stages search.
-  p.fcount.resize(nc + 1);
-  p.fcount[0] = 0;
-  for (std::size_t s = 0; s < nc; ++s) p.fcount[s + 1] = p.fcount[s] + (p.src[s] >= 0 ? 1 : 0);
-  p.wall_active.assign(nc, 0);
-  const std::size_t nprimary = nf + nw;
-#pragma omp parallel for schedule(dynamic, 256) num_threads(nt)
-  for (std::int64_t s = 0; s < nci; ++s) {
-    if (p.src[s] >= 0) continue;
-    bool near = false;
-    p.grid.for_ranges_cell(p.cell_of_slot(static_cast<std::int32_t>(s)), [&](std::int32_t b, std::int32_t e) {
-      near = near || p.fcount[e] > p.fcount[b];
-    });
-    if (near) {
-      p.wall_active[s] = 1;
-      continue;
-    }
-    const std::int32_t w = -1 - p.src[s];
-    const Vec3& u = wl_.u[w];
-    p.vx[s] = u[0];
-    p.vy[s] = u[1];
-    p.vz[s] = u[2];
-    p.P[s] = 0.0;
-    p.rho[s] = mdl_.rho0;
-    if (p.has_irho) p.irho[s] = 1.0 / mdl_.rho0;
-    p.pterm[s] = 0.0;
-    wl_.P[w] = 0.0;  // (an image's wall is set too: the same value)
-    wl_.rho[w] = mdl_.rho0;
-  }
   // The wall stages evaluate the walls themselves; a periodic image of a wall takes its wall's values
   // (its own neighbourhood outside the box holds only the fluid images within reach of the face,
   // not all the fluid its wall sees)
+  // (the walls left out: no fluid to extrapolate from, P = 0 and rho = rho_0 in the wall set)
+  const std::size_t nprimary = nf + nw;
   p.wall_slots.clear();
   p.wall_images.clear();
-  p.wall_primary.resize(nw);
+  p.wall_primary.assign(nw, -1);
   for (std::size_t s = 0; s < nc; ++s) {
     if (p.src[s] >= 0) continue;
     if (static_cast<std::size_t>(p.order[s]) < nprimary) {
       p.wall_primary[-1 - p.src[s]] = static_cast<std::int32_t>(s);
-      if (p.wall_active[s]) p.wall_slots.push_back(static_cast<std::int32_t>(s));
+      p.wall_slots.push_back(static_cast<std::int32_t>(s));
     } else {
       p.wall_images.push_back(static_cast<std::int32_t>(s));
     }
   }
+  for (std::size_t w = 0; w < nw; ++w)
+    if (p.wall_primary[w] < 0) {
+      wl_.P[w] = 0.0;
+      wl_.rho[w] = mdl_.rho0;
+    }
   // room for the filters' masks of each query of the two recorded passes: the blocks of the cell
   // ranges it visits, then offsets (exact sizes: the buffers are a part of the peak memory)
   ++p.epoch;  // the masks recorded before this pack do not describe its slots
