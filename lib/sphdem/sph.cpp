@@ -321,7 +321,12 @@ void Solver::build_fluid_pack() {
     at[0] = 0;
     for (std::int64_t q = 0; q < count; ++q) at[q + 1] += at[q];
     const std::size_t total = static_cast<std::size_t>(at[count]);
-    if (buf.capacity() < total) buf.reserve(total + total / 16);  // not doubled
+    // not doubled; and the old buffer freed first: a reserve would copy it, holding both (the masks
+    // are written anew), which set the peak memory of a 300k dam break at the build after a re-sort
+    if (buf.capacity() < total) {
+      std::vector<std::uint8_t>().swap(buf);
+      buf.reserve(total + total / 16);
+    }
     buf.resize(total);
   };
   mask_offsets(static_cast<std::int64_t>(nf), [&](std::int64_t a) { return p.owned_slot[a]; }, p.cmask_at, p.cmask);
