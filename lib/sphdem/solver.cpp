@@ -204,7 +204,7 @@ std::size_t Solver::remove(Phase ph, std::size_t n, const Index* ids) {
     return kill;
   };
   std::size_t removed = 0;
-  complete_backup();  // (lost particles are removed during a step)
+  complete_backup(true);  // (lost particles are removed during a step)
   if (ph != Phase::Grain) ++fluid_gen_;
   if (ph == Phase::Fluid) {
     auto k = mark(fl_.id);
@@ -944,7 +944,7 @@ bool morton_order(const std::vector<Vec3>& x, double cell, std::vector<std::int3
 
 void Solver::sort_particles() {
   ScopedTimer tm(prof_["sort"]);
-  complete_backup();
+  complete_backup(false);  // (the fluid's permutation is kept below instead of its ids and masses)
   // Cell key from the current state only (so a restart sorts identically).
   if (!fl_.x.empty()) {
     ++fluid_gen_;  // (new indices; and the pack's grid and order serve as scratch below)
@@ -958,6 +958,10 @@ void Solver::sort_particles() {
     p.grid.build(fl_.x, 2 * hmax, p.order, 1, resolve_threads(mdl_.threads));
     const std::vector<std::int32_t>& order = p.order;
     // (the mask offsets are rebuilt by the next pack, which invalidates the masks: 64-bit scratch)
+    if (mdl_.backup && backup_.valid && !backup_.fl_sorted) {
+      backup_.fl_order.assign(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(fl_.size()));
+      backup_.fl_sorted = true;
+    }
     permute_via(fl_.id, order, p.cmask_at);
     std::vector<double>& sd = p.pterm;  // (not p.h, p.ih: smoothingLength constant leaves them empty)
     permute_via_components(fl_.x, order, sd); permute_via_components(fl_.v, order, sd); permute_via_components(fl_.a, order, sd);
@@ -1082,7 +1086,6 @@ struct CopyBatch {
 
 
 void Solver::backup_constant_fields(CopyBatch& c) {
-  c.add(backup_.fl.id, fl_.id); c.add(backup_.fl.m, fl_.m);
   GrainSet& g = backup_.gr;
   c.add(g.id, gr_.id); c.add(g.d, gr_.d); c.add(g.m, gr_.m); c.add(g.rho_p, gr_.rho_p);
   c.add(g.f_ext, gr_.f_ext);
@@ -1097,14 +1100,23 @@ void Solver::backup_coupling_fields(CopyBatch& c) {
 }
 
 // A partial backup becomes a full one (before a re-sort or a removal changes what it left out).
-void Solver::complete_backup() {
-  if (!(mdl_.backup && backup_.valid && backup_.partial)) return;
+// fluid_ids: the fluid's ids and masses as well (a removal; a re-sort keeps its permutation).
+void Solver::complete_backup(bool fluid_ids) {
+  if (!(mdl_.backup && backup_.valid)) return;
   CopyBatch c(resolve_threads(mdl_.threads));
-  if (!backup_.coupling) backup_coupling_fields(c);
-  backup_constant_fields(c);
+  if (backup_.partial) {
+    if (!backup_.coupling) backup_coupling_fields(c);
+    backup_constant_fields(c);
+    backup_.partial = false;
+    backup_.coupling = true;
+  }
+  if (fluid_ids && !backup_.fl_ids) {
+    c.add(backup_.fl.id, fl_.id);
+    c.add(backup_.fl.m, fl_.m);
+    backup_.fl_ids = true;
+    backup_.fl_ids_sorted = backup_.fl_sorted;
+  }
   c.run();
-  backup_.partial = false;
-  backup_.coupling = true;
 }
 
 void Solver::save_backup() {
@@ -1119,6 +1131,7 @@ void Solver::save_backup() {
   // anyway, complete_backup() first copies what was left out (still the step's starting values).
   backup_.partial = (nstep_ + 1) % mdl_.sort_interval != 0;
   backup_.coupling = !backup_.partial || eff_.coupling;
+  backup_.fl_ids = backup_.fl_ids_sorted = backup_.fl_sorted = false;
   CopyBatch c(nt);
   FluidSet& b = backup_.fl;
   c.add(b.x, fl_.x); c.add(b.v, fl_.v); c.add(b.a, fl_.a);
@@ -1174,10 +1187,23 @@ void Solver::restore_backup() {
   fl_.eps.swap(backup_.fl.eps);
   fl_.P.resize(fl_.rho.size());
   if (eff_.fluid) fluid_eos_state();
-  if (!backup_.partial) {
+  if (backup_.fl_ids) {
     fl_.id.swap(backup_.fl.id);
     fl_.m.swap(backup_.fl.m);
   }
+  if (backup_.fl_sorted && (!backup_.fl_ids || backup_.fl_ids_sorted)) {
+    // undo the step's re-sort: it made v[i] = v_before[order[i]]
+    const std::vector<std::int32_t>& order = backup_.fl_order;
+    std::vector<Index> id(fl_.id.size());
+    std::vector<double> m(fl_.m.size());
+    for (std::size_t i = 0; i < order.size(); ++i) {
+      id[order[i]] = fl_.id[i];
+      m[order[i]] = fl_.m[i];
+    }
+    fl_.id.swap(id);
+    fl_.m.swap(m);
+  }
+  backup_.fl_sorted = false;
   if (backup_.hot) {
     // the list still has the structure of the backup's springs: put them back and write them
     // out per grain (gr_ is still the failed step's, in the same order)

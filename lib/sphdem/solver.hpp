@@ -253,8 +253,6 @@ class Solver {
     std::vector<std::int32_t> wall_slots;    // packed slots of the walls near the fluid (not images)
     std::vector<std::int32_t> wall_images;   // packed slots of the walls' periodic images
     std::vector<std::int32_t> wall_primary;  // per wall: its own packed slot
-    std::vector<std::int32_t> fcount;      // (build scratch: running counts of fluid and kept slots)
-    std::vector<std::uint8_t> wall_active;  // (build scratch: per slot, a wall with fluid in its ranges)
     std::vector<PackSource> cand;
     std::vector<std::int32_t> order;
     CellGrid grid;
@@ -371,7 +369,7 @@ class Solver {
   void backup_springs_to_flat();  // before the list's entries change meaning mid-step
   void backup_constant_fields(CopyBatch& c);
   void backup_coupling_fields(CopyBatch& c);
-  void complete_backup();  // before a re-sort or a removal changes what a partial backup left out
+  void complete_backup(bool fluid_ids);  // before a re-sort or a removal changes what a partial backup left out
   struct Backup {
     double t = 0;
     long long nstep = 0;
@@ -385,7 +383,12 @@ class Solver {
     // it into the flat form above (hot = false)
     bool hot = false;
     std::uint64_t epoch = 0;
-    bool partial = false;   // the ids, masses, sizes, densities and host forces were not copied
+    bool partial = false;   // the grains' ids, masses, sizes, densities and host forces were not copied
+    // The fluid's ids and masses change only by a re-sort (a permutation: its order is kept, 4 bytes
+    // a particle, not a copy of both, 16) or a removal (then copied, fl_ids; after the step's re-sort
+    // if fl_ids_sorted)
+    bool fl_ids = false, fl_ids_sorted = false, fl_sorted = false;
+    std::vector<std::int32_t> fl_order;
     bool coupling = false;  // the grains' coupling fields were copied
     std::vector<Vec3> spr, pspr;
     std::vector<std::uint8_t> son, pon;

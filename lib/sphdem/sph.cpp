@@ -144,39 +144,40 @@ std::size_t Solver::compact_fluid_pack(std::size_t nc0, int nt) {
   const std::size_t nw = wl_.size();
   if (nw == 0) return nc0;
   const std::int64_t n0 = static_cast<std::int64_t>(nc0);
-  std::vector<std::int32_t>& run = p.fcount;  // fluid slots before each slot, then kept slots
+  // Scratch in the slots' source array, which the fill after this writes anew (a buffer of its
+  // own was, with the masks of the pack before, a part of the peak memory at a rebuild): fluid slots
+  // before each slot, then kept slots before each slot.
+  std::vector<std::int32_t>& run = p.src;
   run.resize(nc0 + 1);
   run[0] = 0;
   for (std::size_t s = 0; s < nc0; ++s) run[s + 1] = run[s] + (p.cand[p.order[s]].src >= 0 ? 1 : 0);
-  std::vector<std::uint8_t>& near = p.wall_active;  // per slot: a wall with fluid within reach
-  near.assign(nc0, 0);
+  std::vector<std::uint8_t> keep_wall(nw, 0);
+  std::uint8_t* kw = keep_wall.data();
 #pragma omp parallel for schedule(dynamic, 256) num_threads(nt)
   for (std::int64_t s = 0; s < n0; ++s) {
-    if (p.cand[p.order[s]].src >= 0) continue;
+    const std::int32_t src = p.cand[p.order[s]].src;
+    if (src >= 0) continue;
     bool any = false;
     p.grid.for_ranges_cell(p.cell_of_slot(static_cast<std::int32_t>(s)), [&](std::int32_t b, std::int32_t e) {
       any = any || run[e] > run[b];
     });
-    near[s] = any ? 1 : 0;
+    if (any) {
+#pragma omp atomic write
+      kw[-1 - src] = 1;  // (a wall and its images: any of them)
+    }
   }
-  std::vector<std::uint8_t> keep_wall(nw, 0);
-  for (std::size_t s = 0; s < nc0; ++s)
-    if (near[s]) keep_wall[-1 - p.cand[p.order[s]].src] = 1;
   // kept slots in order; run[s] becomes the number kept before slot s
   std::size_t k = 0;
   for (std::size_t s = 0; s < nc0; ++s) {
     run[s] = static_cast<std::int32_t>(k);
     const std::int32_t src = p.cand[p.order[s]].src;
-    if (src >= 0 || keep_wall[-1 - src]) p.order[k++] = p.order[s];
+    if (src >= 0 || kw[-1 - src]) p.order[k++] = p.order[s];
   }
   run[nc0] = static_cast<std::int32_t>(k);
   if (k != nc0) {
     p.order.resize(k);
     for (auto& st : p.grid.start) st = run[st];
   }
-  // (scratch: released before the pack's fields and masks are allocated, a part of the peak)
-  std::vector<std::int32_t>().swap(run);
-  std::vector<std::uint8_t>().swap(near);
   return k;
 }
 

@@ -24,8 +24,13 @@ static sphdem_solver *unit_box(const char *periodic) {
   return s;
 }
 
-static sphdem_solver *colliding_blobs(double dt, double speed, const char *smoothing_length) {
+/* spread: masses varied by up to this fraction (particle by particle), so that a restored order
+ * shows; sort_every > 0: the re-sort interval */
+static sphdem_solver *colliding_blobs(double dt, double speed, const char *smoothing_length, double spread,
+                                      int sort_every) {
   sphdem_solver *s = unit_box("(x y z)");
+  if (sort_every > 0)
+    assert_int_equal(sphdem_param_set_int(s, "system/sphSchemes/parallel/sortInterval", sort_every), SPHDEM_OK);
   assert_int_equal(sphdem_param_set_word(s, "system/sphSchemes/smoothingLength", smoothing_length), SPHDEM_OK);
   assert_int_equal(sphdem_param_set_bool(s, "system/controlDict/adjustTimeStep", 0), SPHDEM_OK);
   assert_int_equal(sphdem_param_set_real(s, "system/controlDict/deltaT", dt), SPHDEM_OK);
@@ -38,7 +43,7 @@ static sphdem_solver *colliding_blobs(double dt, double speed, const char *smoot
     x[3 * q + 2] = (k + 0.5) / N;
     v[3 * q] = i < N / 2 ? speed : -speed; /* two halves rushing into each other */
     v[3 * q + 1] = v[3 * q + 2] = 0;
-    m[q] = 1000.0 / NP;
+    m[q] = 1000.0 / NP * (1.0 + spread * (double)(q % 7) / 6.0);
   }
   assert_int_equal(sphdem_fluid_add(s, NP, x, v, m, NULL, NULL), SPHDEM_OK);
   assert_int_equal(sphdem_initialize(s), SPHDEM_OK);
@@ -47,7 +52,7 @@ static sphdem_solver *colliding_blobs(double dt, double speed, const char *smoot
 
 /* the fluid's integrated and derived fields, as the state before a step (compared bit for bit) */
 static const char *const kFields[] = {"position", "velocity", "acceleration", "density", "densityRate",
-                                      "pressure", "smoothingLength", "omega"};
+                                      "pressure", "smoothingLength", "omega", "mass"};
 enum { NFIELDS = sizeof kFields / sizeof kFields[0], MAXV = 3 * 512 };
 static void snapshot(sphdem_solver *s, double out[NFIELDS][MAXV]) {
   for (int f = 0; f < NFIELDS; ++f) {
@@ -58,15 +63,24 @@ static void snapshot(sphdem_solver *s, double out[NFIELDS][MAXV]) {
     assert_int_equal(sphdem_field_copy(s, SPHDEM_PHASE_FLUID, kFields[f], out[f], n, &n), SPHDEM_OK);
   }
 }
+static void snapshot_ids(sphdem_solver *s, int64_t out[MAXV]) {
+  int64_t n = 0;
+  memset(out, 0, sizeof(int64_t) * MAXV);
+  assert_int_equal(sphdem_ids_copy(s, SPHDEM_PHASE_FLUID, out, MAXV, &n), SPHDEM_OK);
+}
 
-static void blow_up(const char *smoothing_length) {
-  sphdem_solver *s = colliding_blobs(0.02, 5.0, smoothing_length); /* ~4x the Courant limit 0.3 h/c_s, Mach 0.5 */
+/* sort_every: the re-sort interval (1: the failed step re-sorts, and the guard undoes the
+ * permutation of the ids and masses it keeps instead of copying them) */
+static void blow_up(const char *smoothing_length, double spread, int sort_every) {
+  sphdem_solver *s = colliding_blobs(0.02, 5.0, smoothing_length, spread, sort_every); /* ~4x the Courant limit 0.3 h/c_s, Mach 0.5 */
   int rc = SPHDEM_OK;
   double t_good = 0;
   static double before[NFIELDS][MAXV], after[NFIELDS][MAXV];
+  static int64_t ids_before[MAXV], ids_after[MAXV];
   for (int n = 0; n < 200 && rc == SPHDEM_OK; ++n) {
     sphdem_time(s, &t_good);
     snapshot(s, before);
+    snapshot_ids(s, ids_before);
     rc = sphdem_step_once(s, 0.0, NULL);
   }
   assert_int_equal(rc, SPHDEM_ERR_NUMERIC);
@@ -81,6 +95,8 @@ static void blow_up(const char *smoothing_length) {
     if (memcmp(before[f], after[f], sizeof before[f]) != 0) printf("restored %s differs\n", kFields[f]);
     assert_memory_equal(before[f], after[f], sizeof before[f]);
   }
+  snapshot_ids(s, ids_after);
+  assert_memory_equal(ids_before, ids_after, sizeof ids_before);
   char failure[2048];
   int64_t need = 0;
   assert_int_equal(sphdem_info_string(s, "failure", failure, sizeof failure, &need), SPHDEM_OK);
@@ -112,19 +128,25 @@ static void blow_up(const char *smoothing_length) {
 
 static void test_blow_up_is_diagnosed(void **state) {
   (void)state;
-  blow_up("variable");
+  blow_up("variable", 0.0, 0);
+}
+
+/* the failed step re-sorts (every step does), masses differ: ids and masses come back in order */
+static void test_blow_up_in_a_resort(void **state) {
+  (void)state;
+  blow_up("variable", 0.3, 1);
 }
 
 /* (the guard's backup holds no h where it is constant, and no pressure: both come back exact) */
 static void test_blow_up_constant_h(void **state) {
   (void)state;
-  blow_up("constant");
+  blow_up("constant", 0.0, 0);
 }
 
 static void test_stable_run_survives(void **state) {
   (void)state;
   /* a gentle collision with a stable fixed step does not trip the guard */
-  sphdem_solver *s = colliding_blobs(1e-3, 0.3, "variable");
+  sphdem_solver *s = colliding_blobs(1e-3, 0.3, "variable", 0.0, 0);
   for (int n = 0; n < 40; ++n) assert_int_equal(sphdem_step_once(s, 0.0, NULL), SPHDEM_OK);
   sphdem_destroy(&s);
 }
@@ -190,6 +212,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_blow_up_is_diagnosed),
       cmocka_unit_test(test_blow_up_constant_h),
+      cmocka_unit_test(test_blow_up_in_a_resort),
       cmocka_unit_test(test_stable_run_survives),
       cmocka_unit_test(test_restore_after_removal),
   };
