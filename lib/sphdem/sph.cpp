@@ -322,8 +322,8 @@ void Solver::build_fluid_pack() {
     at[0] = 0;
     for (std::int64_t q = 0; q < count; ++q) at[q + 1] += at[q];
     const std::size_t total = static_cast<std::size_t>(at[count]);
-    // not doubled; and the old buffer freed first: a reserve would copy it, holding both (the masks
-    // are written anew), which set the peak memory of a 300k dam break at the build after a re-sort
+    // not doubled; and the old buffer freed first: a reserve would copy it, holding both for a moment
+    // (the masks are written anew anyway)
     if (buf.capacity() < total) {
       std::vector<std::uint8_t>().swap(buf);
       buf.reserve(total + total / 16);
