@@ -163,9 +163,9 @@ void CellGrid::build_with(std::size_t n, PosAt&& pos_at, double range, std::vect
     cell_of[q] = static_cast<std::int32_t>((static_cast<std::int64_t>(k) * ny + j) * nx + i);
   }
   // stable counting sort. One thread, or more cells than half the points (the threads' rows of
-  // cell offsets would outweigh the points: with the half-size cells of the fluid pack, a row per
-  // thread of 619k cells for 441k candidates in a 300k dam break, 2.5 MB each, a part of the peak):
-  // in place, start[c] as the cell's cursor and shifted back afterwards, no scratch.
+  // cell offsets would outweigh the points: with the half-size cells of the fluid pack, 4.95 MB for
+  // two threads in a 300k dam break, a part of the peak): in place, start[c] as the cell's cursor
+  // and shifted back afterwards, no scratch.
   if (nt < 2 || 2 * nc > ni) {
     if (fill_.capacity() > 0) std::vector<std::int32_t>().swap(fill_);
     for (std::size_t q = 0; q < n; ++q) ++start[cell_of[q] + 1];

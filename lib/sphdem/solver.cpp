@@ -704,8 +704,8 @@ double Solver::step_once(double dt) {
     const bool kick_grains = grains_move && !sub;
     // (one parallel region for both sets: each region's fork and join is a cost of its own). The
     // loops run over raw component arrays: through the vectors, every element reloaded the
-    // vectors' data pointers from the solver (the stores might alias them), which made the grains'
-    // kick and drift cost 4 ns a grain on one thread and more on two.
+    // vectors' data pointers from the solver (the stores might alias them) and the loops stayed
+    // scalar (a 10k-grain bed on one thread: this stage 5.5 % of the step, 3.9 % vectorised).
     double vmax2 = 0;  // the fluid's largest drift speed (the neighbour structure's reuse bound)
     double* __restrict fv = vec_data(fl_.v);
     double* __restrict fx = vec_data(fl_.x);
@@ -853,7 +853,6 @@ void Solver::wrap_periodic() {
       for (int ax = 0; ax < 3; ++ax) {
         if (!per[ax]) continue;
         double& x = X[3 * i + ax];
-        if (x >= lo[ax] && x < hi[ax]) continue;
         while (x < lo[ax]) { x += len[ax]; moved = 1; }
         while (x >= hi[ax]) { x -= len[ax]; moved = 1; }
       }
