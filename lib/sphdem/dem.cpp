@@ -71,7 +71,7 @@ void Solver::pack_grains(GrainPacked& g, double range, bool natural) {
 
 // Positions (images shifted by their periodic lengths) and mid-step velocities of the packed slots,
 // in the slot order of the last packing: every step, also when the contact list is reused.
-void Solver::fill_grain_slots(GrainPacked& g) {
+void Solver::fill_grain_slots(GrainPacked& g, const std::int8_t* wrap) {
   const int nt = resolve_threads(mdl_.threads);
   const Vec3 L = box_.length();
   const double half = grain_half();
@@ -79,10 +79,12 @@ void Solver::fill_grain_slots(GrainPacked& g) {
   const std::int64_t nci = static_cast<std::int64_t>(g.src.size());
   if (g.natural) {
     const bool rot = !gr_.w.empty(), fric = eff_.friction;
-#pragma omp parallel for schedule(static) num_threads(threads_for(nci, nt))
-    for (std::int64_t s = 0; s < nci; ++s) {
-      const PackSource& c = g.cand[s];
+    const std::int64_t nown = static_cast<std::int64_t>(gr_.size());
+    auto fill = [&](std::int64_t s) {
+      PackSource c = g.cand[s];
       const std::int32_t i = c.src;
+      if (wrap)  // where the grain was at the packing, continued across the faces it crossed since
+        for (int ax = 0; ax < 3; ++ax) c.shift[ax] = static_cast<std::int8_t>(c.shift[ax] - wrap[3 * i + ax]);
       GrainPacked::Slot& q = g.cs[s];
       const Vec3 x = image_position(gr_.x[i], c, L);
       q.x = x[0];
@@ -102,6 +104,15 @@ void Solver::fill_grain_slots(GrainPacked& g) {
         q.uy = gr_.v[i][1];
         q.uz = gr_.v[i][2];
       }
+    };
+    // (the owned slots split as the loops over the grains split them, the images apart: a core
+    // then writes the slots of the grains whose data it holds)
+#pragma omp parallel num_threads(threads_for(nci, nt))
+    {
+#pragma omp for schedule(static) nowait
+      for (std::int64_t s = 0; s < nown; ++s) fill(s);
+#pragma omp for schedule(static) nowait
+      for (std::int64_t s = nown; s < nci; ++s) fill(s);
     }
     return;
   }
@@ -132,16 +143,43 @@ void Solver::update_contact_pack(double dmax) {
   bool reuse = skin > 0 && cl.valid && cl.gen == grain_gen_ && cl.dmax == dmax &&
                static_cast<std::int64_t>(cl.x_ref.size()) == n;
   if (reuse) {
+    // the displacement since the build, less the box lengths of the periodic faces crossed (a
+    // grain moves by less than a box length between builds: |x - x_ref| < L on each axis)
+    const Vec3 L = box_.length();
     double m2 = 0;
-#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt)) reduction(max : m2)
-    for (std::int64_t i = 0; i < n; ++i) m2 = std::max(m2, (gr_.x[i] - cl.x_ref[i]).squaredNorm());
+    int crossed = 0;
+    const bool per[3] = {box_.periodic[0], box_.periodic[1], box_.periodic[2]};
+    const double len[3] = {L[0], L[1], L[2]};
+    cl.wrap.resize(3 * static_cast<std::size_t>(n));
+    std::int8_t* __restrict W = cl.wrap.data();
+    const double* __restrict X = n > 0 ? gr_.x[0].data() : nullptr;
+    const double* __restrict XR = n > 0 ? cl.x_ref[0].data() : nullptr;
+#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt)) reduction(max : m2) reduction(| : crossed)
+    for (std::int64_t i = 0; i < n; ++i) {
+      double s2 = 0;
+      for (int ax = 0; ax < 3; ++ax) {
+        double d = X[3 * i + ax] - XR[3 * i + ax];
+        int k = 0;
+        if (per[ax] && 2.0 * std::abs(d) > len[ax]) {
+          k = d > 0 ? 1 : -1;
+          d -= k * len[ax];
+          crossed = 1;
+        }
+        W[3 * i + ax] = static_cast<std::int8_t>(k);
+        s2 += d * d;
+      }
+      m2 = std::max(m2, s2);
+    }
     reuse = m2 <= 0.25 * skin * skin;
+    cl.wrapped = crossed != 0;
+    if (reuse && cl.wrapped) ++cl.crossed_reuses;
   }
   GrainPacked& g = gpc_;
   if (reuse) {
-    fill_grain_slots(g);
+    fill_grain_slots(g, cl.wrapped ? cl.wrap.data() : nullptr);
     return;
   }
+  cl.wrapped = false;
   ScopedTimer tb(prof_["grains.pack/rebuild"]);
   backup_springs_to_flat();
   // springs held by the old list: carried to the new one below (the grains keep their indices)
@@ -197,31 +235,33 @@ void Solver::update_contact_pack(double dmax) {
   }
   const std::int64_t* __restrict BK = g.bk.data();
   const double* __restrict BR = g.br.data();
-  // one pass over the grid: each thread appends the partners it finds to its own buffer (where[i]:
-  // the thread and offset of grain i's), then the rows are gathered in the grains' order
-  std::vector<std::int32_t>& where_t = cl.where_t;
-  std::vector<std::int32_t>& where_o = cl.where_o;
-  where_t.resize(static_cast<std::size_t>(n));
-  where_o.resize(static_cast<std::size_t>(n));
-#pragma omp parallel num_threads(nt)
+  // Each thread searches the partners of a contiguous range of grains, in the grains' own order
+  // (the contact pass's split, near enough: each core writes the rows it will read), into its own
+  // buffer, each row in a canonical order (partner id, then image): the contact forces are then
+  // summed in an order that does not depend on when the list was built, so that a run restarted
+  // from a file stays bitwise equal to the uninterrupted one. The rows are then concatenated, and
+  // a carried spring goes to the first entry naming the same partner grain (by id: a pair whose
+  // image changed, a grain having crossed a periodic face, keeps its spring).
+  // (the search used to run in the grid's order, with a dynamic schedule: rows found by one core
+  // and read by the other, and each grain's row start written next to the other core's.)
+  if (carry) hist_mirrored_ = false;
+#pragma omp parallel num_threads(threads_for(n, nt))
   {
-    const int t = omp_thread();
+    const int t = omp_thread(), nth = omp_threads();
+    const std::int64_t ib = n * t / nth, ie = n * (t + 1) / nth;
     NeighbourScratch& nb = scratch(t);
     nb.out.clear();
-#pragma omp for schedule(dynamic, 64)
-    for (std::int64_t p = 0; p < nc; ++p) {
-      const std::int64_t i = ORD[p];  // natural slots: the owned grain i is slot i
-      if (i >= n) continue;           // an image: listed by the grains near it
-      const double xi = BX[p], yi = BY[p], zi = BZ[p], ri = BR[p];
+    for (std::int64_t i = ib; i < ie; ++i) {
+      const GrainPacked::Slot& own = CS[i];  // natural slots: the owned grain i is slot i
+      const double xi = own.x, yi = own.y, zi = own.z, ri = own.r;
       const double cr = ri + 0.5 * dmax + skin;
       int cnt = 0;
       g.grid.for_ranges(Vec3(xi, yi, zi), [&](std::int32_t b, std::int32_t en) {
         nb.ensure(cnt + (en - b));
         cnt = filter_range_const(BX, BY, BZ, b, en, xi, yi, zi, cr * cr, nb.idx.data(), cnt);
       });
-      where_t[i] = t;
-      where_o[i] = static_cast<std::int32_t>(nb.out.size());
-      const std::int64_t kown = BK[p];
+      const std::size_t row = nb.out.size();
+      const std::int64_t kown = KEY[i];
       for (int c = 0; c < cnt; ++c) {
         const std::int32_t q = nb.idx[c];
         if (BK[q] <= kown) continue;  // the other grain lists it (or it is this grain's slot)
@@ -230,41 +270,44 @@ void Solver::update_contact_pack(double dmax) {
         if (dx * dx + dy * dy + dz * dz >= reach * reach) continue;
         nb.out.push_back(ORD[q]);
       }
-      cl.start[i + 1] = static_cast<std::int32_t>(nb.out.size()) - where_o[i];
+      std::sort(nb.out.begin() + static_cast<std::ptrdiff_t>(row), nb.out.end(),
+                [KEY](std::int32_t a, std::int32_t b) { return KEY[a] < KEY[b]; });
+      cl.start[i + 1] = static_cast<std::int32_t>(nb.out.size() - row);
     }
-  }
-  for (std::int64_t i = 0; i < n; ++i) cl.start[i + 1] += cl.start[i];
-  cl.slot.resize(static_cast<std::size_t>(cl.start[n]));
-  // Each grain's partners in a canonical order (partner id, then image): the contact forces are
-  // summed in an order that does not depend on when the list was built, so that a run restarted
-  // from a file stays bitwise equal to the uninterrupted one. A carried spring goes to the first
-  // entry naming the same partner grain (by id: a pair whose image changed, a grain having crossed
-  // a periodic face, keeps its spring).
-  if (carry) {
-    cl.spr.assign(cl.slot.size(), Vec3::Zero());
-    cl.son.assign(cl.slot.size(), 0);
-    hist_mirrored_ = false;
-  }
-#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt))
-  for (std::int64_t i = 0; i < n; ++i) {
-    const std::int32_t* from = scratch_[where_t[i]].out.data() + where_o[i];
-    std::copy(from, from + (cl.start[i + 1] - cl.start[i]), cl.slot.begin() + cl.start[i]);
-    std::sort(cl.slot.begin() + cl.start[i], cl.slot.begin() + cl.start[i + 1],
-              [KEY](std::int32_t a, std::int32_t b) { return KEY[a] < KEY[b]; });
-    if (!carry || ostart[i] == ostart[i + 1]) continue;
-    for (std::int32_t c = cl.start[i]; c < cl.start[i + 1]; ++c) {
-      const Index pid = ContactList::key_id(KEY[cl.slot[c]]);
-      for (std::int32_t o = ostart[i]; o < ostart[i + 1]; ++o)
-        if (oson[o] && opid[o] == pid) {
-          cl.spr[c] = ospr[o];
-          cl.son[c] = 1;
-          break;
+#pragma omp barrier
+#pragma omp single
+    {
+      for (std::int64_t i = 0; i < n; ++i) cl.start[i + 1] += cl.start[i];
+      const std::size_t ne = static_cast<std::size_t>(cl.start[n]);
+      cl.slot.resize(ne);
+      if (carry) {
+        cl.spr.resize(ne);  // (set below, by the thread of each row)
+        cl.son.resize(ne);
+      }
+    }
+    std::copy(nb.out.begin(), nb.out.end(), cl.slot.begin() + cl.start[ib]);
+    if (carry) {
+      for (std::int32_t c = cl.start[ib]; c < cl.start[ie]; ++c) {
+        cl.spr[c] = Vec3::Zero();
+        cl.son[c] = 0;
+      }
+      for (std::int64_t i = ib; i < ie; ++i) {
+        if (ostart[i] == ostart[i + 1]) continue;
+        for (std::int32_t c = cl.start[i]; c < cl.start[i + 1]; ++c) {
+          const Index pid = ContactList::key_id(KEY[cl.slot[c]]);
+          for (std::int32_t o = ostart[i]; o < ostart[i + 1]; ++o)
+            if (oson[o] && opid[o] == pid) {
+              cl.spr[c] = ospr[o];
+              cl.son[c] = 1;
+              break;
+            }
         }
+      }
     }
   }
   build_incoming();
   release(cl.old_start); release(cl.old_pid); release(cl.old_spr); release(cl.old_son);
-  release(cl.where_t); release(g.bk); release(g.br);
+  release(g.bk); release(g.br);
   cl.valid = true;
 }
 
@@ -610,6 +653,8 @@ void Solver::contacts_loop() {
     PON = cl.pon.data();
   }
   const GrainPacked::Slot* __restrict CS = g.cs.data();
+  const std::int8_t* __restrict WR = cl.wrapped ? cl.wrap.data() : nullptr;
+  const Vec3 L = box_.length();
   constexpr std::int32_t kAhead = 8;  // entries between a prefetch and the use
   const std::int32_t nei = static_cast<std::int32_t>(ne);
   // Pass 1: each grain evaluates the pairs of its half of the list (the force on it, and on the
@@ -630,7 +675,12 @@ void Solver::contacts_loop() {
   const std::int64_t i_begin = balanced_first(before, n, 1, me, nth), i_end = balanced_first(before, n, 1, me + 1, nth);
   for (std::int64_t i = i_begin; i < i_end; ++i) {
     const GrainPacked::Slot& own = CS[i];  // natural slots: grain i is slot i
-    const Vec3 xi(own.x, own.y, own.z);
+    // a grain that crossed a periodic face since the list was built: its slot (and its partners'
+    // slots) hold the positions continued across the face, for the other grains; the grain itself
+    // takes its own position and each partner's image as a new search would, so that the
+    // arithmetic (and the result, to the bit) is that of a list built now
+    const bool crossed = WR && (WR[3 * i] | WR[3 * i + 1] | WR[3 * i + 2]);
+    const Vec3 xi = crossed ? gr_.x[i] : Vec3(own.x, own.y, own.z);
     const Vec3 vi(own.vx, own.vy, own.vz);
     const double ri = own.r, mi = own.m;
     Vec3 f = Vec3::Zero(), tq = Vec3::Zero();
@@ -692,7 +742,13 @@ void Solver::contacts_loop() {
         if constexpr (Rot) __builtin_prefetch(reinterpret_cast<const char*>(ahead) + 64);
       }
       const GrainPacked::Slot& p = CS[lst[c]];
-      const Vec3 rij(xi[0] - p.x, xi[1] - p.y, xi[2] - p.z);
+      Vec3 rij(xi[0] - p.x, xi[1] - p.y, xi[2] - p.z);
+      if (crossed) {
+        PackSource src = g.cand[lst[c]];
+        for (int ax = 0; ax < 3; ++ax)
+          src.shift[ax] = static_cast<std::int8_t>(src.shift[ax] - WR[3 * src.src + ax] + WR[3 * i + ax]);
+        rij = xi - image_position(gr_.x[src.src], src, L);
+      }
       const double rs = p.r;
       const double sum_r = ri + rs;
       const double r2 = rij.squaredNorm();

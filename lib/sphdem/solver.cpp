@@ -1073,9 +1073,13 @@ struct CopyBatch {
 #pragma omp parallel num_threads(t)
       {
         const std::size_t nth = static_cast<std::size_t>(omp_threads()), me = static_cast<std::size_t>(omp_thread());
-        const std::size_t chunk = (bytes / nth + 63) / 64 * 64;  // (whole lines per thread)
-        const std::size_t b = std::min(bytes, me * chunk), e = std::min(bytes, b + chunk);
-        copy_part(b, e);
+        std::size_t o = 0;
+        for (std::size_t j = 0; j < count; o += jobs[j].n, ++j) {
+          const std::size_t n = jobs[j].n;
+          const std::size_t b = std::min(n, (n / nth * me + 63) / 64 * 64);
+          const std::size_t e = me + 1 == nth ? n : std::min(n, (n / nth * (me + 1) + 63) / 64 * 64);
+          if (b < e) copy_part(o + b, o + e);
+        }
       }
     }
     count = 0;

@@ -131,6 +131,8 @@ class Solver {
   double time() const { return t_; }
   long long step_count() const { return nstep_; }
   long long contact_list_builds() const { return cl_.builds; }  // how often the contact list was rebuilt
+  // how many steps kept the contact list although a grain had crossed a periodic face since its build
+  long long contact_list_crossed_reuses() const { return cl_.crossed_reuses; }
   long long fluid_pack_builds() const { return fp_.builds; }     // how often the fluid's neighbour structure was built
   const StepInfo& last_step() const { return info_; }
   const Effects& effects() const { return eff_; }
@@ -310,7 +312,9 @@ class Solver {
   GrainPacked gpc_;  // for contacts (cell ~ d + skin)
   GrainPacked gpk_;  // for coupling (cell ~ 2 h_c)
   void pack_grains(GrainPacked& g, double range, bool natural);
-  void fill_grain_slots(GrainPacked& g);  // positions and velocities of the packed slots from gr_
+  // positions and velocities of the packed slots from gr_; wrap (natural packing): the face
+  // crossings per grain since the packing (ContactList::wrap), or none
+  void fill_grain_slots(GrainPacked& g, const std::int8_t* wrap = nullptr);
   // Verlet list of the contacts, a half list: per grain (CSR over gr_ order), the packed slots of
   // gpc_ closer than r_i + r_j + skin when it was built whose key (partner id, periodic image) is
   // above the grain's own, so that each pair is evaluated once, by one of its two grains; reused
@@ -332,6 +336,13 @@ class Solver {
     std::vector<Vec3> spr, pspr;         // springs per entry, per grain and plane (friction)
     std::vector<std::uint8_t> son, pon;  // whether that contact holds a spring
     std::vector<Vec3> x_ref;
+    // per grain and periodic axis, the box lengths k by which it moved across the periodic faces
+    // since the build (x - x_ref = k L + a displacement within skin/2), while any grain has: the
+    // slots then hold the positions continued across the faces, and a grain that crossed reads
+    // its partners as a new search would find them (see contacts_loop)
+    std::vector<std::int8_t> wrap;
+    bool wrapped = false;
+    long long crossed_reuses = 0;  // steps that kept the list with such a crossing
     // scratch of a build (the old list's rows, partner ids and springs, carried over; where each
     // grain's row was found: thread, offset), of a re-sort and of the other side (freed after use)
     std::vector<std::int32_t> old_start, where_t, where_o;

@@ -1,11 +1,13 @@
 // c216: the grains' contact list (a Verlet list with a skin, reused across steps) gives the same
 // contact forces as a search of every pair at every step. Two solvers hold the same dense,
 // polydisperse, periodic packing with friction; each step both receive the same positions (a random
-// walk of up to 0.03 d per step, which crosses the periodic faces and forces list rebuilds, and a
-// re-sort every 5 steps, which carries the list over to the new grain order) and
-// velocities; one keeps its list (skin 0.3 d_max), the other searches every step (skin 0). Their
-// contact forces and torques must agree to rounding at every step, including across the rebuilds
-// and with the springs' history carried by each solver separately.
+// walk of up to 0.03 d per step, which forces list rebuilds, and a re-sort every 5 steps, which
+// carries the list over to the new grain order) and velocities; one keeps its list (skin 0.3
+// d_max), the other searches every step (skin 0). A layer of grains sits at 0.02 d from the
+// periodic faces in x and in y, so that grains cross those faces back and forth between the
+// rebuilds (the list is kept across a crossing). Their contact forces and torques must agree to
+// the bit at every step, including across the rebuilds and the crossings and with the springs'
+// history carried by each solver separately: the list's arithmetic is that of a new search.
 #include <cmath>
 #include <random>
 
@@ -40,7 +42,7 @@ static void test_list_matches_search(void**) {
   for (int k = 0; k < 8; ++k)
     for (int j = 0; j < 8; ++j)
       for (int i = 0; i < 8; ++i) {
-        x.insert(x.end(), {(i + 0.5) * d, (j + 0.5) * d, (k + 0.5) * d});
+        x.insert(x.end(), {(i + 0.02) * d, (j + 0.02) * d, (k + 0.5) * d});
         dd.push_back(D(rng) * d);
       }
   const std::size_t n = dd.size();
@@ -79,13 +81,16 @@ static void test_list_matches_search(void**) {
     }
   }
   std::printf("%zu grains, 60 steps: largest difference %.2e of the largest contact force (%.3e N); "
-              "%lld non-zero force components; contact list built %lld times (skin 0.3), %lld (skin 0)\n",
-              n, worst, fscale, contacts, a.contact_list_builds(), b.contact_list_builds());
+              "%lld non-zero force components; contact list built %lld times (skin 0.3), %lld (skin 0); "
+              "kept across a periodic crossing in %lld steps\n",
+              n, worst, fscale, contacts, a.contact_list_builds(), b.contact_list_builds(),
+              a.contact_list_crossed_reuses());
   assert_true(contacts > 60 * static_cast<long long>(n));  // dense: most grains touch something every step
-  // the list was reused between rebuilds, and rebuilt (random walk, periodic crossings, re-sorts)
+  // the list was reused between rebuilds, and rebuilt (random walk)
   assert_true(a.contact_list_builds() > 5 && a.contact_list_builds() < 30);
   assert_true(b.contact_list_builds() >= 60);
-  assert_true(worst < 1e-10);
+  assert_true(a.contact_list_crossed_reuses() > 10);  // the crossings did not force rebuilds
+  assert_true(worst == 0.0);
 }
 
 int main() {
