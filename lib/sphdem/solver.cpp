@@ -1073,6 +1073,11 @@ struct CopyBatch {
 #pragma omp parallel num_threads(t)
       {
         const std::size_t nth = static_cast<std::size_t>(omp_threads()), me = static_cast<std::size_t>(omp_thread());
+        // each thread copies the same fraction of every array (whole lines), the part that the
+        // particle loops' static split gives it: a split of the concatenated bytes had one core
+        // read all of some arrays, and the other core's next writes to its half of them waited on
+        // those lines (a 10k-grain bed on two threads: the kick after the backup took 63 us
+        // instead of 30)
         std::size_t o = 0;
         for (std::size_t j = 0; j < count; o += jobs[j].n, ++j) {
           const std::size_t n = jobs[j].n;
