@@ -71,7 +71,39 @@ void Solver::pack_grains(GrainPacked& g, double range, bool natural) {
 
 // Positions (images shifted by their periodic lengths) and mid-step velocities of the packed slots,
 // in the slot order of the last packing: every step, also when the contact list is reused.
-void Solver::fill_grain_slots(GrainPacked& g, const std::int8_t* wrap) {
+void Solver::split_contact_images(int team) {
+  ContactList& cl = cl_;
+  const GrainPacked& g = gpc_;
+  const std::int64_t n = static_cast<std::int64_t>(gr_.size());
+  const std::int64_t nimg = static_cast<std::int64_t>(g.src.size()) - n;
+  std::vector<std::int32_t>& mark = cl.img_slot;  // (first the thread of each image, then the lists)
+  mark.assign(static_cast<std::size_t>(std::max<std::int64_t>(nimg, 0)), -1);
+  cl.img_at.assign(static_cast<std::size_t>(team) + 1, 0);
+  const std::int32_t* CST = cl.start.data();
+  // the thread of the static split of the grains that holds the image's source grain
+  const std::int64_t qn = n / team, rn = n % team;
+  auto owner = [&](std::int64_t i) -> int {
+    return static_cast<int>(i < rn * (qn + 1) ? i / (qn + 1) : rn + (i - rn * (qn + 1)) / std::max<std::int64_t>(qn, 1));
+  };
+  for (std::int32_t c = 0; c < CST[n]; ++c) {
+    const std::int64_t q = cl.slot[c] - n;
+    if (q >= 0 && mark[q] < 0) {
+      const int t = owner(g.src[cl.slot[c]]);
+      mark[q] = t;
+      ++cl.img_at[t + 1];
+    }
+  }
+  for (int t = 0; t < team; ++t) cl.img_at[t + 1] += cl.img_at[t];
+  std::vector<std::int32_t> pos(cl.img_at.begin(), cl.img_at.end() - 1);
+  std::vector<std::int32_t> list(static_cast<std::size_t>(cl.img_at[team]));
+  for (std::int64_t q = 0; q < nimg; ++q)
+    if (mark[q] >= 0) list[pos[mark[q]]++] = static_cast<std::int32_t>(n + q);
+  mark.swap(list);
+  cl.img_team = team;
+  cl.img_epoch = cl.epoch;
+}
+
+void Solver::fill_grain_slots(GrainPacked& g, const std::int8_t* wrap, bool list) {
   const int nt = resolve_threads(mdl_.threads);
   const Vec3 L = box_.length();
   const double half = grain_half();
@@ -106,13 +138,22 @@ void Solver::fill_grain_slots(GrainPacked& g, const std::int8_t* wrap) {
       }
     };
     // (the owned slots split as the loops over the grains split them, the images apart: a core
-    // then writes the slots of the grains whose data it holds)
-#pragma omp parallel num_threads(threads_for(nci, nt))
+    // then writes the slots of the grains whose data it holds, and the images its grains read)
+    const int team = threads_for(nci, nt);
+    if (list && (cl_.img_epoch != cl_.epoch || cl_.img_team != team)) split_contact_images(team);
+    const std::int32_t* IA = cl_.img_at.data();
+    const std::int32_t* IL = cl_.img_slot.data();
+#pragma omp parallel num_threads(team)
     {
 #pragma omp for schedule(static) nowait
       for (std::int64_t s = 0; s < nown; ++s) fill(s);
+      if (list && omp_threads() == team) {
+        const int t = omp_thread();
+        for (std::int32_t q = IA[t]; q < IA[t + 1]; ++q) fill(IL[q]);
+      } else {
 #pragma omp for schedule(static) nowait
-      for (std::int64_t s = nown; s < nci; ++s) fill(s);
+        for (std::int64_t s = nown; s < nci; ++s) fill(s);
+      }
     }
     return;
   }
@@ -176,7 +217,7 @@ void Solver::update_contact_pack(double dmax) {
   }
   GrainPacked& g = gpc_;
   if (reuse) {
-    fill_grain_slots(g, cl.wrapped ? cl.wrap.data() : nullptr);
+    fill_grain_slots(g, cl.wrapped ? cl.wrap.data() : nullptr, true);
     return;
   }
   cl.wrapped = false;

@@ -912,31 +912,49 @@ inline std::uint64_t spread3(std::uint64_t v) {
 // larger than the core's cache).
 // Returns false, and leaves order empty, where fewer than a fraction 'tolerance' of the points are
 // out of that order already.
-bool morton_order(const std::vector<Vec3>& x, double cell, std::vector<std::int32_t>& order, double tolerance) {
-  const std::size_t n = x.size();
-  Vec3 lo = x[0];
-  for (const Vec3& p : x) lo = lo.cwiseMin(p);
+// nt: threads for the keys and the test (the order does not depend on it).
+bool morton_order(const std::vector<Vec3>& x, double cell, std::vector<std::int32_t>& order, double tolerance,
+                  int nt) {
+  const std::int64_t n = static_cast<std::int64_t>(x.size());
+  const double* __restrict X = x[0].data();
+  double l0 = X[0], l1 = X[1], l2 = X[2];
+  std::int64_t bad = n, descents = 0;
+  const int t = threads_for(n, nt);
+#pragma omp parallel for schedule(static) num_threads(t) reduction(min : l0, l1, l2, bad)
+  for (std::int64_t i = 0; i < n; ++i) {
+    const double a = X[3 * i], b = X[3 * i + 1], c = X[3 * i + 2];
+    if (!(std::isfinite(a) && std::isfinite(b) && std::isfinite(c))) bad = std::min(bad, i);
+    l0 = std::min(l0, a);
+    l1 = std::min(l1, b);
+    l2 = std::min(l2, c);
+  }
+  if (bad < n) throw NumericError("grain " + std::to_string(bad) + ": position not finite (NaN or inf) while re-sorting the grains");
+  const double lo[3] = {l0, l1, l2};
   const double inv = 1.0 / cell;
-  std::vector<std::pair<std::uint64_t, std::int32_t>> key(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!x[i].allFinite()) throw NumericError("grain " + std::to_string(i) + ": position not finite (NaN or inf) while re-sorting the grains");
+  std::vector<std::pair<std::uint64_t, std::int32_t>> key(static_cast<std::size_t>(n));
+  auto key_of = [&](std::int64_t i) {
     std::uint64_t k = 0;
     for (int ax = 0; ax < 3; ++ax) {
-      const double c = std::floor((x[i][ax] - lo[ax]) * inv);
+      const double c = std::floor((X[3 * i + ax] - lo[ax]) * inv);
       const std::uint64_t ci = c < 0 ? 0 : (c > 2097151.0 ? 2097151u : static_cast<std::uint64_t>(c));
       k |= spread3(ci) << ax;
     }
-    key[i] = {k, static_cast<std::int32_t>(i)};
+    return k;
+  };
+#pragma omp parallel num_threads(t)
+  {
+#pragma omp for schedule(static)
+    for (std::int64_t i = 0; i < n; ++i) key[i] = {key_of(i), static_cast<std::int32_t>(i)};
+#pragma omp for schedule(static) reduction(+ : descents)
+    for (std::int64_t i = 1; i < n; ++i) descents += key[i].first < key[i - 1].first;
   }
-  std::size_t descents = 0;
-  for (std::size_t i = 1; i < n; ++i) descents += key[i].first < key[i - 1].first;
   if (static_cast<double>(descents) < tolerance * static_cast<double>(n)) {
     order.clear();
     return false;
   }
   std::sort(key.begin(), key.end());
-  order.resize(n);
-  for (std::size_t i = 0; i < n; ++i) order[i] = key[i].second;
+  order.resize(static_cast<std::size_t>(n));
+  for (std::int64_t i = 0; i < n; ++i) order[i] = key[i].second;
   return true;
 }
 }  // namespace
@@ -976,7 +994,7 @@ void Solver::sort_particles() {
     // a bed at rest keeps its order: while fewer than 2 % of the grains are out of the curve's
     // order (a key below the one before it), the permutation of two dozen arrays and of the contact
     // list is not worth its cost (the decision depends on the state only: a restart makes the same)
-    if (!morton_order(gr_.x, dmax, order, 0.02)) return;
+    if (!morton_order(gr_.x, dmax, order, 0.02, resolve_threads(mdl_.threads))) return;
     // through one scratch array per type (a new buffer per array and re-sort fragmented the heap of
     // a long run: its peak memory grew with the number of re-sorts)
     std::vector<Vec3>& sv = cl_.r_v3;

@@ -314,7 +314,10 @@ class Solver {
   void pack_grains(GrainPacked& g, double range, bool natural);
   // positions and velocities of the packed slots from gr_; wrap (natural packing): the face
   // crossings per grain since the packing (ContactList::wrap), or none
-  void fill_grain_slots(GrainPacked& g, const std::int8_t* wrap = nullptr);
+  // list (natural packing, the list standing): fill only the images it names, each on the thread
+  // that holds its grain
+  void fill_grain_slots(GrainPacked& g, const std::int8_t* wrap = nullptr, bool list = false);
+  void split_contact_images(int team);  // ContactList::img_* for a team of that many threads
   // Verlet list of the contacts, a half list: per grain (CSR over gr_ order), the packed slots of
   // gpc_ closer than r_i + r_j + skin when it was built whose key (partner id, periodic image) is
   // above the grain's own, so that each pair is evaluated once, by one of its two grains; reused
@@ -343,6 +346,14 @@ class Solver {
     std::vector<std::int8_t> wrap;
     bool wrapped = false;
     long long crossed_reuses = 0;  // steps that kept the list with such a crossing
+    // the image slots that the list names, by the thread whose part of the grains' static split
+    // holds the image's grain (img_at: per thread, its range of img_slot), for team img_team and
+    // list epoch img_epoch: the slot fill then reads only its own grains (a 10k bed on two threads
+    // measured 1.70 s with a static split of all images, 1.75 s filling each where the contact pass
+    // reads it, 1.685 s so); the images that no entry names are not filled while the list stands
+    std::vector<std::int32_t> img_at, img_slot;
+    int img_team = 0;
+    std::uint64_t img_epoch = ~std::uint64_t{0};
     // scratch of a build (the old list's rows, partner ids and springs, carried over; where each
     // grain's row was found: thread, offset), of a re-sort and of the other side (freed after use)
     std::vector<std::int32_t> old_start, where_t, where_o;
