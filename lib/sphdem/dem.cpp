@@ -69,8 +69,7 @@ void Solver::pack_grains(GrainPacked& g, double range, bool natural) {
   fill_grain_slots(g);
 }
 
-// Positions (images shifted by their periodic lengths) and mid-step velocities of the packed slots,
-// in the slot order of the last packing: every step, also when the contact list is reused.
+// Which thread fills which image slot while the contact list stands (fill_grain_slots).
 void Solver::split_contact_images(int team) {
   ContactList& cl = cl_;
   const GrainPacked& g = gpc_;
@@ -103,6 +102,8 @@ void Solver::split_contact_images(int team) {
   cl.img_epoch = cl.epoch;
 }
 
+// Positions (images shifted by their periodic lengths) and mid-step velocities of the packed slots,
+// in the slot order of the last packing: every step, also when the contact list is reused.
 void Solver::fill_grain_slots(GrainPacked& g, const std::int8_t* wrap, bool list) {
   const int nt = resolve_threads(mdl_.threads);
   const Vec3 L = box_.length();
@@ -138,7 +139,7 @@ void Solver::fill_grain_slots(GrainPacked& g, const std::int8_t* wrap, bool list
       }
     };
     // (the owned slots split as the loops over the grains split them, the images apart: a core
-    // then writes the slots of the grains whose data it holds, and the images its grains read)
+    // then writes the slots of the grains whose data it holds, and the images of those grains)
     const int team = threads_for(nci, nt);
     if (list && (cl_.img_epoch != cl_.epoch || cl_.img_team != team)) split_contact_images(team);
     const std::int32_t* IA = cl_.img_at.data();
