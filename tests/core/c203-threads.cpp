@@ -38,7 +38,9 @@ static void test_one_vs_two_threads(void**) {
 
 // 16 x 16 x 12 grains (3072: above the size from which the light loops run on every thread),
 // polydisperse, dropped on a floor plane in a box periodic in x and y, with contacts, friction and
-// rolling resistance; re-sorted every 7 steps, so the contact list is rebuilt and carried over
+// rolling resistance; re-sorted every 7 steps, so the contact list is rebuilt and carried over; a
+// layer at 0.01 ... 0.11 d from the x faces, moving along x at up to 5 cm/s, crosses them while the list
+// stands (the list is kept across a crossing: its slots, and which thread fills them, change)
 static std::vector<double> run_grains(int threads) {
   Solver s;
   auto& p = s.params();
@@ -56,8 +58,8 @@ static std::vector<double> run_grains(int threads) {
   for (int k = 0; k < 12; ++k)
     for (int j = 0; j < 16; ++j)
       for (int i = 0; i < 16; ++i) {
-        x.insert(x.end(), {(i + 0.5 + 0.05 * U(rng)) * d, (j + 0.5 + 0.05 * U(rng)) * d, (k + 0.6) * 0.95 * d});
-        v.insert(v.end(), {0.01 * U(rng), 0.01 * U(rng), 0.01 * U(rng)});
+        x.insert(x.end(), {(i + 0.06 + 0.05 * U(rng)) * d, (j + 0.5 + 0.05 * U(rng)) * d, (k + 0.6) * 0.95 * d});
+        v.insert(v.end(), {0.05 * U(rng), 0.01 * U(rng), 0.01 * U(rng)});
         dd.push_back(D(rng) * d);
       }
   std::vector<double> rr(dd.size(), 2500.0);
@@ -78,6 +80,7 @@ static std::vector<double> run_grains(int threads) {
   assert_true(touching > N / 2);
   const GrainSet& g = s.grains();  // angular velocities, in memory order (the same in every run)
   for (std::size_t j = 0; j < N; ++j) out.insert(out.end(), {double(g.id[j]), g.w[j][0], g.w[j][1], g.w[j][2]});
+  out.push_back(static_cast<double>(s.contact_list_crossed_reuses()));
   out.push_back(static_cast<double>(s.contact_list_builds()));
   return out;
 }
@@ -85,6 +88,9 @@ static std::vector<double> run_grains(int threads) {
 static void test_grains_one_two_three_threads(void**) {
   const auto a = run_grains(1), b = run_grains(2), c = run_grains(3);
   assert_true(a.back() >= 2);  // the list was rebuilt during the run
+  assert_true(a[a.size() - 2] > 0);  // and kept across periodic crossings
+  std::printf("grains: contact list built %.0f times, kept across a periodic crossing in %.0f steps\n", a.back(),
+              a[a.size() - 2]);
   assert_int_equal(a.size(), b.size());
   assert_int_equal(a.size(), c.size());
   assert_memory_equal(a.data(), b.data(), a.size() * sizeof(double));
