@@ -331,16 +331,16 @@ def test_plot_writes_figures(sed_case, compare_case):
         assert Path(p).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def rt_point(case, n, alpha):
-    """A Rayleigh-Taylor sweep point: the lowest grain descends as c - a e^{nt} - U t; alpha_art
-    in the effects list when alpha > 0."""
+def rt_point(case, n, alpha, z_of_t=None):
+    """A Rayleigh-Taylor sweep point: the lowest grain descends as c - a e^{nt} - U t (or as
+    z_of_t); alpha_art in the effects list when alpha > 0."""
     write_constant(case, release=0.0)
     effects = "(fluid viscosity artificialViscosity gravity grains)" if alpha else "(fluid viscosity gravity grains)"
     extra = f"artificialViscosity {{ alpha {alpha}; }}\n" if alpha else ""
     write_dict(case, "constant/physicsProperties", f"effects {effects};\n{extra}")
     write_dict(case, "system/controlDict", "functions { rt { type rayleighTaylor; windowStart 0; } }\n")
     for t in np.arange(0.0, 0.1501, 0.005):
-        z_low = 3e-3 - 2e-6 * math.exp(n * t) - 1e-3 * t
+        z_low = z_of_t(t) if z_of_t else 3e-3 - 2e-6 * math.exp(n * t) - 1e-3 * t
         g = grains([0, 1], [[0.001, 0.001, z_low], [0.002, 0.002, 0.004]], [[0, 0, 0], [0, 0, 0]])
         write_particles(case / f"{t:g}" / "particles.h5", t, {"grains": g})
 
@@ -360,13 +360,33 @@ def test_rayleigh_taylor_sweep_figure(tmp_path, n_slow, verdict):
     r = run("sphdemPlot", "-case", case, "-sweep", "sweep")
     assert r.returncode == verdict, r.stdout + r.stderr
     assert "alpha = 0: n = 35 1/s" in r.stdout and "PASS (inside the band)" in r.stdout
-    assert ("PASS (slower" if verdict == 0 else "FAIL (slower") in r.stdout
+    assert ("PASS (slower than" if verdict == 0 else "FAIL (not slower than") in r.stdout
     rows = (case / "rayleighTaylorSweep.csv").read_text().split()
     assert rows[0].split(",")[:2] == ["alpha", "n"] and rows[0].split(",")[-1] == "case"
     alpha, n = zip(*[(float(r.split(",")[0]), float(r.split(",")[1])) for r in rows[1:]])
     assert alpha == (0.0, 0.1)
     assert n[0] == pytest.approx(N_RT, rel=1e-5) and n[1] == pytest.approx(n_slow, rel=1e-5)
     assert (case / "rayleighTaylorSweep.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_rayleigh_taylor_sweep_no_exponential(tmp_path):
+    """A run whose lowest grain only settles (no exponential in the window: the fit's n lands on
+    the search bound) is not counted as growing slower, and alpha = 0 outside the band says on
+    which side."""
+    case = tmp_path / "rt"
+    write_constant(case)
+    write_dict(case, "system/controlDict", "functions {}\n")
+    rt_point(case / "sweep" / "alpha0", 8.0, 0)
+    # a descent that speeds up without an exponential (as the case's alpha = 0.1 run to 0.15 s:
+    # its fit put n on the lower bound, a = 4.5 m)
+    rt_point(case / "sweep" / "alpha0.1", 0.0, 0.1, lambda t: 3e-3 - 1e-3 * t - 0.01 * t * t)
+    for sub in ("alpha0", "alpha0.1"):
+        r = run("sphdemPost", "-case", case / "sweep" / sub, "-noCheck")
+        assert r.returncode == 0, r.stderr
+    r = run("sphdemPlot", "-case", case, "-sweep", "sweep")
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert "alpha = 0: n = 8 1/s" in r.stdout and "FAIL (below the band)" in r.stdout
+    assert "FAIL (no exponential identified in the window (n at the search bound))" in r.stdout
 
 
 def interface_case(case, n2, n1):
