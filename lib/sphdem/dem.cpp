@@ -194,8 +194,8 @@ void Solver::update_contact_pack(double dmax) {
     const double len[3] = {L[0], L[1], L[2]};
     cl.wrap.resize(3 * static_cast<std::size_t>(n));
     std::int8_t* __restrict W = cl.wrap.data();
-    const double* __restrict X = n > 0 ? gr_.x[0].data() : nullptr;
-    const double* __restrict XR = n > 0 ? cl.x_ref[0].data() : nullptr;
+    const double* __restrict X = vec_data(gr_.x);
+    const double* __restrict XR = vec_data(cl.x_ref);
 #pragma omp parallel for schedule(static) num_threads(threads_for(n, nt)) reduction(max : m2) reduction(| : crossed)
     for (std::int64_t i = 0; i < n; ++i) {
       double s2 = 0;

@@ -661,13 +661,6 @@ double Solver::stable_dt(std::string* limiter) const {
   return dt;
 }
 
-namespace {
-// The components of a vector of Vec3 as one array of 3 n doubles (Eigen's fixed-size vectors hold
-// their three coefficients and nothing else).
-static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3 must be three packed doubles");
-inline double* vec_data(std::vector<Vec3>& v) { return v.empty() ? nullptr : v.data()->data(); }
-}  // namespace
-
 double Solver::step_once(double dt) {
   require_state_not_failed(state_);
   if (state_ != State::Initialized) throw Error(Status::SPHDEM_ERR_STATE, "step: initialize the solver first");
@@ -916,7 +909,7 @@ inline std::uint64_t spread3(std::uint64_t v) {
 bool morton_order(const std::vector<Vec3>& x, double cell, std::vector<std::int32_t>& order, double tolerance,
                   int nt) {
   const std::int64_t n = static_cast<std::int64_t>(x.size());
-  const double* __restrict X = x[0].data();
+  const double* __restrict X = vec_data(x);
   double l0 = X[0], l1 = X[1], l2 = X[2];
   std::int64_t bad = n, descents = 0;
   const int t = threads_for(n, nt);

@@ -354,8 +354,9 @@ class Solver {
     std::vector<std::int32_t> img_at, img_slot;
     int img_team = 0;
     std::uint64_t img_epoch = ~std::uint64_t{0};
-    // scratch of a build (the old list's rows, partner ids and springs, carried over; where each
-    // grain's row was found: thread, offset), of a re-sort and of the other side (freed after use)
+    // scratch of a build (the old list's rows, partner ids and springs, carried over; freed after
+    // it), of the other side (where_o: the fill cursors, freed after it) and of a re-sort (where_t:
+    // the inverse permutation; kept, with the r_* arrays, between re-sorts)
     std::vector<std::int32_t> old_start, where_t, where_o;
     std::vector<Index> old_pid;
     std::vector<Vec3> old_spr;
