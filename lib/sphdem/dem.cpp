@@ -6,9 +6,25 @@
 #include <cmath>
 #include <type_traits>
 
+#ifdef __AVX512F__
+#include <immintrin.h>
+// GCC 12 warns, wrongly, that the undefined pass-through operand inside AVX-512 intrinsics
+// (_mm512_undefined_pd) may be used uninitialized (GCC bug 105593, fixed in GCC 13)
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ < 13
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+#endif
+
 #include "filter.hpp"
 #include "parallel.hpp"
 #include "solver.hpp"
+
+// a lambda the compiler must inline (the contact pass's per-pair law, called from several places)
+#if defined(__GNUC__)
+#define SPHDEM_ALWAYS_INLINE __attribute__((always_inline))
+#else
+#define SPHDEM_ALWAYS_INLINE
+#endif
 
 namespace sphdem {
 
@@ -375,11 +391,15 @@ void Solver::build_incoming() {
       ent[pos[g.src[s]]++] = {ContactList::make_key(gr_.id[i], ContactList::key_image(cl.key[s])), c};
     }
   }
-  cl.in_entry.resize(ne);
+  cl.in_pos.resize(ne);
+  cl.own.resize(ne);
+#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt))
+  for (std::int64_t i = 0; i < n; ++i)
+    for (std::int32_t c = cl.start[i]; c < cl.start[i + 1]; ++c) cl.own[c] = static_cast<std::int32_t>(i);
 #pragma omp parallel for schedule(static) num_threads(threads_for(n, nt))
   for (std::int64_t i = 0; i < n; ++i) {
     std::sort(ent.begin() + cl.in_start[i], ent.begin() + cl.in_start[i + 1]);
-    for (std::int32_t q = cl.in_start[i]; q < cl.in_start[i + 1]; ++q) cl.in_entry[q] = ent[q].second;
+    for (std::int32_t q = cl.in_start[i]; q < cl.in_start[i + 1]; ++q) cl.in_pos[ent[q].second] = q;
   }
   release(ent);
   release(pos);
@@ -652,6 +672,258 @@ inline Vec3 tangential(Vec3& xi, const Vec3& n, const Vec3& vt, double dt, doubl
   return ft;
 }
 
+// A chunk's results, per entry (index: entry - first entry of the chunk)
+struct ContactScratch {
+  static constexpr int kCap = 128;  // entries per chunk (the scratch stays in L1)
+  alignas(64) double fx[kCap + 8], fy[kCap + 8], fz[kCap + 8];  // force on the owner
+  alignas(64) double tix[kCap + 8], tiy[kCap + 8], tiz[kCap + 8];  // torque on the owner
+  alignas(64) double tjx[kCap + 8], tjy[kCap + 8], tjz[kCap + 8];  // torque on the partner
+  alignas(64) double sx[kCap + 8], sy[kCap + 8], sz[kCap + 8];  // the spring after the step
+  alignas(64) std::uint8_t on[kCap + 8];
+};
+
+#ifdef __AVX512F__
+// The contact pass's pairs eight list entries at a time (AVX-512): the same arithmetic as
+// contacts_loop's scalar pair (law, tangential spring), lane by lane, without a branch, so that
+// neither the contact test nor the Coulomb cap costs a misprediction and the square roots and
+// divisions of eight pairs run together. The owners' and partners' slots (two cache lines each)
+// are transposed into one register per field; the results go to a chunk's scratch in entry order,
+// which the per-grain pass then sums in the scalar loop's order and scatters to the partners.
+struct V8 {
+  __m512d v;
+  V8() = default;
+  V8(__m512d a) : v(a) {}
+  explicit V8(double a) : v(_mm512_set1_pd(a)) {}
+  friend V8 operator+(V8 a, V8 b) { return _mm512_add_pd(a.v, b.v); }
+  friend V8 operator-(V8 a, V8 b) { return _mm512_sub_pd(a.v, b.v); }
+  friend V8 operator*(V8 a, V8 b) { return _mm512_mul_pd(a.v, b.v); }
+  friend V8 operator/(V8 a, V8 b) { return _mm512_div_pd(a.v, b.v); }
+  V8 operator-() const { return _mm512_sub_pd(_mm512_setzero_pd(), v); }
+};
+inline V8 vsqrt(V8 a) { return _mm512_sqrt_pd(a.v); }
+inline V8 vmax(V8 a, V8 b) { return _mm512_max_pd(a.v, b.v); }
+inline V8 vsel(__mmask8 m, V8 yes, V8 no) { return _mm512_mask_blend_pd(m, no.v, yes.v); }
+inline __mmask8 vlt(V8 a, V8 b) { return _mm512_cmp_pd_mask(a.v, b.v, _CMP_LT_OQ); }
+inline __mmask8 vgt(V8 a, V8 b) { return _mm512_cmp_pd_mask(a.v, b.v, _CMP_GT_OQ); }
+inline __mmask8 vne(V8 a, V8 b) { return _mm512_cmp_pd_mask(a.v, b.v, _CMP_NEQ_UQ); }
+struct V3 {
+  V8 x, y, z;
+  friend V3 operator+(const V3& a, const V3& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+  friend V3 operator-(const V3& a, const V3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+  friend V3 operator*(V8 s, const V3& a) { return {s * a.x, s * a.y, s * a.z}; }
+};
+inline V8 dot(const V3& a, const V3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+inline V3 cross(const V3& a, const V3& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+inline V3 vsel(__mmask8 m, const V3& yes, const V3& no) { return {vsel(m, yes.x, no.x), vsel(m, yes.y, no.y), vsel(m, yes.z, no.z)}; }
+
+// rows r[0..7] (eight doubles each) -> columns c[0..7]
+inline void transpose8(const __m512d r[8], __m512d c[8]) {
+  // (two-source permutes throughout: GCC 12 warns of the undefined pass-through operand of the
+  // unpack and 128-bit-lane shuffle intrinsics)
+  const __m512i lo = _mm512_setr_epi64(0, 8, 2, 10, 4, 12, 6, 14), hi = _mm512_setr_epi64(1, 9, 3, 11, 5, 13, 7, 15);
+  const __m512i ev = _mm512_setr_epi64(0, 1, 4, 5, 8, 9, 12, 13), od = _mm512_setr_epi64(2, 3, 6, 7, 10, 11, 14, 15);
+  auto P = [](__m512d a, __m512i i, __m512d b) { return _mm512_permutex2var_pd(a, i, b); };
+  const __m512d t0 = P(r[0], lo, r[1]), t1 = P(r[0], hi, r[1]);
+  const __m512d t2 = P(r[2], lo, r[3]), t3 = P(r[2], hi, r[3]);
+  const __m512d t4 = P(r[4], lo, r[5]), t5 = P(r[4], hi, r[5]);
+  const __m512d t6 = P(r[6], lo, r[7]), t7 = P(r[6], hi, r[7]);
+  const __m512d u0 = P(t0, ev, t2), u1 = P(t0, od, t2), u2 = P(t1, ev, t3), u3 = P(t1, od, t3);
+  const __m512d v0 = P(t4, ev, t6), v1 = P(t4, od, t6), v2 = P(t5, ev, t7), v3 = P(t5, od, t7);
+  c[0] = P(u0, ev, v0);
+  c[4] = P(u0, od, v0);
+  c[2] = P(u1, ev, v1);
+  c[6] = P(u1, od, v1);
+  c[1] = P(u2, ev, v2);
+  c[5] = P(u2, od, v2);
+  c[3] = P(u3, ev, v3);
+  c[7] = P(u3, od, v3);
+}
+
+// The fields of eight slots (Solver::GrainPacked::Slot: x y z r vx vy vz m | wx wy wz I ux uy uz -)
+struct SlotsV {
+  V3 x, v, w, u;
+  V8 r, m, I;
+};
+template <bool Second>
+inline SlotsV load_slots(const double* base, const std::int32_t idx[8]) {
+  SlotsV o;
+  __m512d rows[8], col[8];
+  for (int l = 0; l < 8; ++l) rows[l] = _mm512_loadu_pd(base + 16 * static_cast<std::ptrdiff_t>(idx[l]));
+  transpose8(rows, col);
+  o.x = {col[0], col[1], col[2]};
+  o.r = col[3];
+  o.v = {col[4], col[5], col[6]};
+  o.m = col[7];
+  if constexpr (Second) {
+    for (int l = 0; l < 8; ++l) rows[l] = _mm512_loadu_pd(base + 16 * static_cast<std::ptrdiff_t>(idx[l]) + 8);
+    transpose8(rows, col);
+    o.w = {col[0], col[1], col[2]};
+    o.I = col[3];
+    o.u = {col[4], col[5], col[6]};
+  }
+  return o;
+}
+
+struct LinearLawV {
+  V8 k, beta0, two_zeta;
+  bool use_e;
+  explicit LinearLawV(const LinearLaw& l) : k(l.k), beta0(l.beta0), two_zeta(l.two_zeta), use_e(l.use_e) {}
+  inline V8 normal(V8 delta, V8 ddot, V8, V8 mred, V8& kt, V8& beta) const {
+    beta = use_e ? two_zeta * vsqrt(k * mred) : beta0;
+    kt = k;
+    return k * delta + beta * ddot;
+  }
+};
+struct HertzLawV {
+  V8 E, zeta;
+  explicit HertzLawV(const HertzLaw& l) : E(l.E), zeta(l.zeta) {}
+  inline V8 normal(V8 delta, V8 ddot, V8 R, V8 mred, V8& kt, V8& beta) const {
+    const V8 sq = vsqrt(R * delta);
+    const V8 Sn = V8(2.0) * E * sq;
+    kt = Sn;
+    beta = V8(1.8257418583505538) * zeta * vsqrt(Sn * mred);
+    return V8(4.0 / 3.0) * E * sq * delta + beta * ddot;
+  }
+};
+
+template <class L> struct VectorLaw;
+template <> struct VectorLaw<LinearLaw> { using type = LinearLawV; };
+template <> struct VectorLaw<HertzLaw> { using type = HertzLawV; };
+
+// Entries [cb, ce) (whole rows: owner own[c], partner slot lst[c]) into sc (index c - cb); omax:
+// the largest overlap / R per lane; ne: the list's length; in_pos, react: where the reactions go
+// (ContactList::in_pos, pf), to be asked for ahead of the writes.
+template <class LawV, bool Fric, class CrossedRij>
+void contact_entries_avx512(const double* slots, const std::int32_t* own, const std::int32_t* lst, const Vec3* spr,
+                            const std::uint8_t* son, std::int32_t cb, std::int32_t ce, const LawV& law, double dt,
+                            double kt_ratio, double sqrt_ratio, double mu, ContactScratch& sc, V8& omax,
+                            std::int32_t ne, const std::int32_t* in_pos, const Vec3* react, const std::int8_t* wr,
+                            CrossedRij&& crossed_rij) {
+  constexpr std::int32_t kPrefetchAhead = 16, kSpringAhead = 64;
+  const V8 zero(0.0), one(1.0), half(0.5), vdt(dt), vkr(kt_ratio), vsr(sqrt_ratio), vmu(mu);
+  // the spring components out of eight interleaved Vec3 (24 doubles in three registers)
+  const __m512i ix1 = _mm512_setr_epi64(0, 3, 6, 9, 12, 15, 0, 0), ix2 = _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 10, 13);
+  const __m512i iy1 = _mm512_setr_epi64(1, 4, 7, 10, 13, 0, 0, 0), iy2 = _mm512_setr_epi64(0, 1, 2, 3, 4, 8, 11, 14);
+  const __m512i iz1 = _mm512_setr_epi64(2, 5, 8, 11, 14, 0, 0, 0), iz2 = _mm512_setr_epi64(0, 1, 2, 3, 4, 9, 12, 15);
+  for (std::int32_t c0 = cb; c0 < ce; c0 += 8) {
+    const int cnt = std::min<std::int32_t>(8, ce - c0);
+    const __mmask8 valid = static_cast<__mmask8>((1u << cnt) - 1u);
+    alignas(32) std::int32_t io[8], ip[8];
+    [[maybe_unused]] __mmask8 onm = 0;
+    for (int l = 0; l < 8; ++l) {
+      const std::int32_t c = c0 + std::min(l, cnt - 1);  // (lanes past the end repeat the last entry)
+      io[l] = own[c];
+      ip[l] = lst[c];
+      if constexpr (Fric) onm |= static_cast<__mmask8>((son[c] != 0 && l < cnt) ? 1u << l : 0u);
+    }
+    // owners that crossed a periodic face since the build (wr): their pairs' separations as the
+    // scalar pass takes them (crossed_rij), the rest of the arithmetic the same for every lane
+    __mmask8 cr = 0;
+    if (wr)
+      for (int l = 0; l < cnt; ++l) {
+        const std::int32_t i = io[l];
+        if (wr[3 * i] | wr[3 * i + 1] | wr[3 * i + 2]) cr |= static_cast<__mmask8>(1u << l);
+      }
+    // the partners' slots are scattered (the pass waits on memory): ask for those of the block
+    // after next (the list's array runs on past the chunk)
+    for (int l = 0; l < 8; ++l) {
+      const std::int32_t c = c0 + kPrefetchAhead + l;
+      if (c < ne) {
+        const double* a = slots + 16 * static_cast<std::ptrdiff_t>(lst[c]);
+        __builtin_prefetch(a);
+        if constexpr (Fric) __builtin_prefetch(a + 8);
+      }
+    }
+    if constexpr (Fric) {  // the springs (in sequence, a stream the hardware may not follow here)
+      const char* a = reinterpret_cast<const char*>(spr + c0 + kSpringAhead);
+      __builtin_prefetch(a);
+      __builtin_prefetch(a + 64);
+      __builtin_prefetch(a + 128);
+    }
+    // the places of this block's reactions, which the chunk's per-grain pass writes (scattered
+    // over the partners' incoming ranges)
+    for (int l = 0; l < cnt; ++l) {
+      const Vec3* a = react + (Fric ? 2 : 1) * static_cast<std::size_t>(in_pos[c0 + l]);
+      __builtin_prefetch(a, 1);
+      if constexpr (Fric) __builtin_prefetch(reinterpret_cast<const char*>(a) + 47, 1);
+    }
+    const SlotsV A = load_slots<Fric>(slots, io), B = load_slots<Fric>(slots, ip);
+    V3 rij = A.x - B.x;
+    if (cr) {
+      alignas(64) double bx[8], by[8], bz[8];
+      for (int l = 0; l < 8; ++l)
+        if ((cr >> l) & 1u) {
+          const Vec3 d = crossed_rij(io[l], c0 + l);
+          bx[l] = d[0];
+          by[l] = d[1];
+          bz[l] = d[2];
+        }
+      rij = vsel(cr, V3{_mm512_load_pd(bx), _mm512_load_pd(by), _mm512_load_pd(bz)}, rij);
+    }
+    const V8 sum_r = A.r + B.r, r2 = dot(rij, rij);
+    const __mmask8 in = vlt(r2, sum_r * sum_r) & vne(r2, zero) & valid;
+    const V8 r = vsqrt(r2);
+    const V3 n = (one / r) * rij;  // from j to i
+    const V8 delta = sum_r - r;
+    const V8 ddot = -dot(A.v - B.v, n);
+    const V8 R = A.r * B.r / sum_r, mred = A.m * B.m / (A.m + B.m);
+    V8 kt, beta;
+    const V8 fn = law.normal(delta, ddot, R, mred, kt, beta);
+    V3 fc = fn * n;
+    omax = vmax(omax, vsel(in, delta / R, zero));
+    const std::size_t k = static_cast<std::size_t>(c0 - cb);
+    if constexpr (Fric) {
+      const V8 li = A.r - half * delta, lj = B.r - half * delta;
+      const V3 vrel = (A.u - B.u) - cross(li * A.w + lj * B.w, n);
+      const V3 vt = vrel - dot(vrel, n) * n;
+      const double* sp = reinterpret_cast<const double*>(spr + c0);
+      const int nd = 3 * cnt;
+      const __m512d s0 = _mm512_maskz_loadu_pd(static_cast<__mmask8>(nd >= 8 ? 0xFF : (1u << nd) - 1u), sp);
+      const __m512d s1 = _mm512_maskz_loadu_pd(
+          static_cast<__mmask8>(nd >= 16 ? 0xFF : nd <= 8 ? 0 : (1u << (nd - 8)) - 1u), sp + 8);
+      const __m512d s2 = _mm512_maskz_loadu_pd(static_cast<__mmask8>(nd <= 16 ? 0 : (1u << (nd - 16)) - 1u), sp + 16);
+      const V3 old{_mm512_permutex2var_pd(_mm512_permutex2var_pd(s0, ix1, s1), ix2, s2),
+                   _mm512_permutex2var_pd(_mm512_permutex2var_pd(s0, iy1, s1), iy2, s2),
+                   _mm512_permutex2var_pd(_mm512_permutex2var_pd(s0, iz1, s1), iz2, s2)};
+      V3 xs = vsel(onm, old, V3{zero, zero, zero});  // a new contact starts with a relaxed spring
+      const V8 ktp = vkr * kt, bt = vsr * beta;
+      // tangential(): into the tangent plane keeping the length, the slip, the Coulomb cap
+      const V8 len2 = dot(xs, xs);
+      xs = xs - dot(xs, n) * n;
+      const V8 lp2 = dot(xs, xs);
+      xs = vsel(vgt(lp2, zero), vsqrt(len2 / lp2), one) * xs;
+      xs = xs + vdt * vt;
+      V3 ft = (-ktp) * xs - bt * vt;
+      const V8 fmax = vmu * vmax(fn, zero), fm2 = dot(ft, ft);
+      const __mmask8 cap = vgt(fm2, fmax * fmax);
+      const V3 ftc = (fmax / vsqrt(fm2)) * ft;
+      const V3 fb = ftc + bt * vt;
+      const V3 xsc = vsel(vgt(ktp, zero), V3{-fb.x / ktp, -fb.y / ktp, -fb.z / ktp}, V3{zero, zero, zero});
+      ft = vsel(cap, ftc, ft);
+      xs = vsel(cap, xsc, xs);
+      fc = fc + ft;
+      const V3 ti = cross((-li) * n, ft), tj = cross((-lj) * n, ft);  // the partner: -ft at lever arm +lj n
+      const V3 so = vsel(in, xs, old);  // (no contact: the spring is left as it was, and is off)
+      _mm512_store_pd(sc.tix + k, vsel(in, ti.x, zero).v);
+      _mm512_store_pd(sc.tiy + k, vsel(in, ti.y, zero).v);
+      _mm512_store_pd(sc.tiz + k, vsel(in, ti.z, zero).v);
+      _mm512_store_pd(sc.tjx + k, vsel(in, tj.x, zero).v);
+      _mm512_store_pd(sc.tjy + k, vsel(in, tj.y, zero).v);
+      _mm512_store_pd(sc.tjz + k, vsel(in, tj.z, zero).v);
+      _mm512_store_pd(sc.sx + k, so.x.v);
+      _mm512_store_pd(sc.sy + k, so.y.v);
+      _mm512_store_pd(sc.sz + k, so.z.v);
+      for (int l = 0; l < 8; ++l) sc.on[k + l] = static_cast<std::uint8_t>((in >> l) & 1u);
+    }
+    _mm512_store_pd(sc.fx + k, vsel(in, fc.x, zero).v);
+    _mm512_store_pd(sc.fy + k, vsel(in, fc.y, zero).v);
+    _mm512_store_pd(sc.fz + k, vsel(in, fc.z, zero).v);
+  }
+}
+#endif
+
 }  // namespace
 
 template <class Law, bool Fric, bool Roll>
@@ -679,9 +951,11 @@ void Solver::contacts_loop() {
   const double dt_roll = dt_pending_;
   double omax = 0.0;
   const std::size_t ne = cl.slot.size();
-  cl.pf.resize(ne);
-  if constexpr (Rot) cl.ptj.resize(ne);
-  Vec3 *__restrict PF = cl.pf.data(), *__restrict PTJ = Rot ? cl.ptj.data() : nullptr;
+  // the reactions: with rotation, force and partner torque side by side (one scattered write of 48
+  // bytes per pair instead of two of 24 into two arrays)
+  constexpr std::size_t RS = Rot ? 2 : 1;
+  cl.pf.resize(RS * ne);
+  Vec3* __restrict PF = cl.pf.data();
   const std::size_t np = planes.size();
   // the springs live in the list's entries (and per grain and plane) while the list stands: no
   // search, no per-grain allocation (the history's other home, gr_.hist, is filled on demand)
@@ -700,22 +974,26 @@ void Solver::contacts_loop() {
   constexpr std::int32_t kAhead = 8;  // entries between a prefetch and the use
   const std::int32_t nei = static_cast<std::int32_t>(ne);
   // Pass 1: each grain evaluates the pairs of its half of the list (the force on it, and on the
-  // partner the opposite force, stored per entry) and its wall planes, and keeps the springs of
-  // those contacts. Pass 2: each grain adds the other side of the pairs that name it, in the
-  // canonical order of in_entry. Both passes write only the grain's own data: no atomics, and the
-  // sums do not depend on the number of threads.
+  // partner the opposite force, stored at the entry's place in the partner's incoming range) and
+  // its wall planes, and keeps the springs of those contacts. Pass 2: each grain adds the other
+  // side of the pairs that name it, in the canonical order of its incoming range (reading it in
+  // sequence: reading the entries scattered was a fifth of the pass on a 50k bed). Each place is
+  // written by one entry: no atomics, and the sums do not depend on the number of threads.
   // Pass 1's work is split in contiguous ranges of grains with equal shares of list entries (plus
   // one per grain for its planes and its own data), the same ranges every step while the list
   // stands: each thread keeps working on the grains whose slots, forces and springs its cache
   // holds (dynamic chunks moved them between the cores every step, which cost more than the
   // imbalance they removed).
   const std::int32_t* __restrict CST = cl.start.data();
+  const std::int32_t* __restrict IP = cl.in_pos.data();
 #pragma omp parallel num_threads(nt) reduction(max : omax)
   {
   const int nth = omp_threads(), me = omp_thread();
   auto before = [CST](long long i) -> long long { return CST ? CST[i] : 0; };  // (no list without grains)
   const std::int64_t i_begin = balanced_first(before, n, 1, me, nth), i_end = balanced_first(before, n, 1, me + 1, nth);
-  for (std::int64_t i = i_begin; i < i_end; ++i) {
+  // one grain's pairs and planes: its entries evaluated here, or (scr) taken from a chunk of them
+  // evaluated eight at a time (scratch index: entry - cb)
+  auto grain = [&](std::int64_t i, const ContactScratch* scr, std::int32_t cb) {
     const GrainPacked::Slot& own = CS[i];  // natural slots: grain i is slot i
     // a grain that crossed a periodic face since the list was built: its slot (and its partners'
     // slots) hold the positions continued across the face, for the other grains; the grain itself
@@ -738,7 +1016,7 @@ void Solver::contacts_loop() {
     // spring, on: the contact's tangential spring and whether it held one (friction only)
     auto contact = [&](const Vec3& nij, double delta, double ddot, double R, double mred, const Vec3& vmj,
                        const Vec3& wj, double li, double lj, double Ij, Vec3* spring, std::uint8_t* on, Vec3& tqi,
-                       Vec3& tqj) {
+                       Vec3& tqj) SPHDEM_ALWAYS_INLINE {
       double kt = 0, beta = 0;
       const double fn = law.normal(delta, ddot, R, mred, kt, beta);
       Vec3 fc = fn * nij;
@@ -775,6 +1053,22 @@ void Solver::contacts_loop() {
     };
     // the partners of this grain's half of the list, then the exact test r < ri + rj
     const std::int32_t* __restrict lst = cl.slot.data();
+    if (scr) {
+      for (std::int32_t c = CST[i], ce = CST[i + 1]; c < ce; ++c) {
+        const std::size_t k = static_cast<std::size_t>(c - cb);
+        const Vec3 fc(scr->fx[k], scr->fy[k], scr->fz[k]);  // (zero: no contact)
+        PF[RS * IP[c]] = fc;
+        f += fc;
+        if constexpr (Rot) {
+          PF[RS * IP[c] + 1] = Vec3(scr->tjx[k], scr->tjy[k], scr->tjz[k]);
+          tq += Vec3(scr->tix[k], scr->tiy[k], scr->tiz[k]);
+        }
+        if constexpr (Fric) {
+          SPR[c] = Vec3(scr->sx[k], scr->sy[k], scr->sz[k]);
+          SON[c] = scr->on[k];
+        }
+      }
+    } else
     for (std::int32_t c = cl.start[i], ce = cl.start[i + 1]; c < ce; ++c) {
       // the partners' slots are scattered (the loop waits on memory): ask for those of the entries
       // a few ahead, which run on into the next grains' rows
@@ -795,8 +1089,8 @@ void Solver::contacts_loop() {
       const double sum_r = ri + rs;
       const double r2 = rij.squaredNorm();
       if (r2 >= sum_r * sum_r || r2 == 0.0) {
-        PF[c].setZero();
-        if constexpr (Rot) PTJ[c].setZero();
+        PF[RS * IP[c]].setZero();
+        if constexpr (Rot) PF[RS * IP[c] + 1].setZero();
         if constexpr (Fric) SON[c] = 0;  // the contact ended (or never began): no spring
         continue;
       }
@@ -810,10 +1104,10 @@ void Solver::contacts_loop() {
       Vec3 ti, tj;
       const Vec3 fc = contact(nij, delta, ddot, ri * rs / sum_r, mi * p.m / (mi + p.m), vmj, wj, ri - 0.5 * delta,
                               rs - 0.5 * delta, p.I, SPR + c, SON + c, ti, tj);
-      PF[c] = fc;
+      PF[RS * IP[c]] = fc;
       f += fc;
       if constexpr (Rot) {
-        PTJ[c] = tj;
+        PF[RS * IP[c] + 1] = tj;
         tq += ti;
       }
     }
@@ -833,22 +1127,61 @@ void Solver::contacts_loop() {
     }
     gr_.f_contact[i] = f;
     if constexpr (Rot) gr_.torque[i] = tq;
+  };
+  bool done = false;
+#ifdef __AVX512F__
+  // eight entries at a time, in chunks of whole rows (a row longer than a chunk: one by one); not
+  // with rolling resistance
+  if constexpr (!Roll) {
+    {
+      using LawV = typename VectorLaw<Law>::type;
+      const LawV lawv(law);
+      ContactScratch scr;
+      V8 om(0.0);
+      const double* slots = reinterpret_cast<const double*>(CS);
+      static_assert(sizeof(GrainPacked::Slot) == 16 * sizeof(double), "contact_entries_avx512: the slot's layout");
+      std::int64_t i = i_begin;
+      // a grain that crossed a periodic face since the build: its own position and its partners'
+      // images as a new search would find them (see grain())
+      auto crossed_rij = [&](std::int32_t i, std::int32_t c) -> Vec3 {
+        PackSource src = g.cand[cl.slot[c]];
+        for (int ax = 0; ax < 3; ++ax)
+          src.shift[ax] = static_cast<std::int8_t>(src.shift[ax] - WR[3 * src.src + ax] + WR[3 * i + ax]);
+        return gr_.x[i] - image_position(gr_.x[src.src], src, L);
+      };
+      while (i < i_end) {
+        const std::int32_t cb = CST[i];
+        std::int64_t ie = i;
+        while (ie < i_end && CST[ie + 1] - cb <= ContactScratch::kCap) ++ie;
+        if (ie == i) {
+          grain(i++, nullptr, 0);
+          continue;
+        }
+        contact_entries_avx512<LawV, Fric>(slots, cl.own.data(), cl.slot.data(), SPR, SON, cb, CST[ie], lawv, dt,
+                                           kt_ratio, sqrt_ratio, mu, scr, om, nei, IP, PF, WR,
+                                           crossed_rij);
+        for (; i < ie; ++i) grain(i, &scr, cb);
+      }
+      alignas(64) double oml[8];
+      _mm512_store_pd(oml, om.v);
+      for (double o : oml) omax = std::max(omax, o);
+      done = true;
+    }
   }
+#endif
+  if (!done)
+    for (std::int64_t i = i_begin; i < i_end; ++i) grain(i, nullptr, 0);
 #pragma omp barrier
 #pragma omp for schedule(static)
   for (std::int64_t i = 0; i < n; ++i) {
     const std::int32_t b = cl.in_start[i], e = cl.in_start[i + 1];
     if (b == e) continue;
     Vec3 f = gr_.f_contact[i];
-    if (e + kAhead < nei) {
-      __builtin_prefetch(PF + cl.in_entry[e + kAhead]);
-      if constexpr (Rot) __builtin_prefetch(PTJ + cl.in_entry[e + kAhead]);
-    }
-    for (std::int32_t q = b; q < e; ++q) f -= PF[cl.in_entry[q]];
+    for (std::int32_t q = b; q < e; ++q) f -= PF[RS * q];
     gr_.f_contact[i] = f;
     if constexpr (Rot) {
       Vec3 tq = gr_.torque[i];
-      for (std::int32_t q = b; q < e; ++q) tq += PTJ[cl.in_entry[q]];
+      for (std::int32_t q = b; q < e; ++q) tq += PF[RS * q + 1];
       gr_.torque[i] = tq;
     }
   }

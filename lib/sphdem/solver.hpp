@@ -359,19 +359,22 @@ class Solver {
   // above the grain's own, so that each pair is evaluated once, by one of its two grains; reused
   // while no grain has moved by more than skin/2 since then and the grains were not added, removed
   // or resized (grain_gen_); a re-sort carries it over.
-  // in_start/in_entry: per grain, the entries of the other grains that name it (its other side of
-  // those pairs), in the canonical order of their owners' keys; pf/ptj: per entry, the force on
-  // the owner and the torque on the partner of the last evaluation; spr/son: per entry, the
+  // in_start: per grain, the range of the entries of the other grains that name it (its other side
+  // of those pairs) in the canonical order of their owners' keys, and in_pos, per entry, its place
+  // there; pf: in that order (at in_pos of the entry), the force on the owner and (with rotation,
+  // the next element) the torque on the partner of the last evaluation, so that the pass that sums them per partner reads them
+  // in sequence (scattered writes in the pair pass instead of scattered reads); spr/son: per entry, the
   // tangential spring (see springs_from_hist in dem.cpp).
   struct ContactList {
     std::vector<std::int32_t> start, slot;
-    std::vector<std::int32_t> in_start, in_entry;
+    std::vector<std::int32_t> in_start, in_pos;
+    std::vector<std::int32_t> own;  // per entry, the grain whose row holds it
     std::vector<std::int64_t> key;  // per packed slot: partner id * 27 + image code
     static std::int64_t make_key(Index id, int image) { return static_cast<std::int64_t>(id) * 27 + image; }
     static int image_code(const std::int8_t shift[3]) { return (shift[0] + 1) * 9 + (shift[1] + 1) * 3 + (shift[2] + 1); }
     static Index key_id(std::int64_t k) { return static_cast<Index>(k / 27); }
     static int key_image(std::int64_t k) { return static_cast<int>(k % 27); }
-    std::vector<Vec3> pf, ptj;
+    std::vector<Vec3> pf;
     std::vector<Vec3> spr, pspr;         // springs per entry, per grain and plane (friction)
     std::vector<std::uint8_t> son, pon;  // whether that contact holds a spring
     std::vector<Vec3> x_ref;
@@ -417,7 +420,7 @@ class Solver {
   std::uint64_t grain_gen_ = 0;  // bumped whenever the grains' indices or sizes change
   void update_contact_pack(double dmax);
   void remap_contact_list(const std::vector<std::int32_t>& order);  // the grains are re-sorted
-  void build_incoming();  // in_start/in_entry from start/slot
+  void build_incoming();  // in_start/in_pos from start/slot
   bool springs_hot_ = false;     // the springs live in cl_ (else in gr_.hist)
   bool hist_mirrored_ = false;   // gr_.hist holds a current copy of the springs in cl_
   void springs_from_hist();

@@ -21,7 +21,7 @@
 //
 // The measured phase starts after `warmup` further steps (default 20, the same after a settle and
 // after a load).
-// Usage: bench_settle nx=25 ny=25 nz=16 nsettle=3000 nrun=2000 warmup=20 threads=1 [skin=S] [restitution=E] [save=F | load=F]
+// Usage: bench_settle nx=25 ny=25 nz=16 nsettle=3000 nrun=2000 warmup=20 threads=1 [skin=S] [restitution=E] [save=F | load=F] [final=F]
 // (skin: the contact list's skin as a fraction of d; LAMMPS's input has 0.2, the solver's default is 0.1;
 // restitution: the dashpot of each pair from a restitution coefficient, as a DEM input usually gives
 // it, instead of the constant that matches LAMMPS: not the peer's workload)
@@ -82,6 +82,7 @@ int main(int argc, char** argv) {
   const int nsettle = static_cast<int>(a.integer("nsettle", 3000)), nrun = static_cast<int>(a.integer("nrun", 2000));
   const int threads = static_cast<int>(a.integer("threads", 1));
   const std::string save = a.str("save", ""), load = a.str("load", "");
+  const std::string final_file = a.str("final", "");  // the state after the measured steps (comparisons)
   const int warmup = static_cast<int>(a.integer("warmup", 20));
   const double skin = a.real("skin", -1.0);  // contactSkin (fraction of d); default: the solver's
   const double restitution = a.real("restitution", 0.0);  // > 0: the dashpot from e per pair instead
@@ -169,6 +170,7 @@ int main(int argc, char** argv) {
   const double lost = scenes::info(s, "lost/grains");
   const double builds = scenes::info(s, "contactListBuilds");
   const std::vector<double> x = scenes::field(s, SPHDEM_PHASE_GRAIN, "position");
+  if (!final_file.empty()) SPHDEM_CHECK(s, sphdem_write(s, final_file.c_str()));
   sphdem_destroy(&s);
   const long long rss = bench::peak_rss_kib();
   long long cdir = 0, cfloor = 0;
