@@ -398,6 +398,9 @@ std::vector<ParamSpec> build_specs() {
   const char* SD = "system/seedDict";
   auto sd = [&](const std::string& rest) { return std::string(SD) + "/" + rest; };
   v.push_back(R(sd("fluid/spacing"), DLen, "m", "", 0, kInf, "seeder", "fluid lattice spacing Delta (h = hFactor Delta at eps = 1)", true, true));
+  v.push_back(W(sd("fluid/lattice"), "cubic", {"cubic", "fcc"}, "seeder",
+                "the fluid's lattice: simple cubic of spacing Delta, or face-centred cubic with the same volume "
+                "Delta^3 per particle (cell edge Delta 4^(1/3), fitted to each region like the cubic one)"));
   v.push_back(W(sd("fluid/density"), "hydrostatic", {"hydrostatic", "uniform"}, "seeder",
                 "initial density: hydrostatic (rho_0 g (H - z) through the equation of state) or uniform rho_0"));
   v.push_back(R(sd("fluid/freeSurface"), DLen, "m", "", -kInf, kInf, "seeder",

@@ -474,3 +474,52 @@ def test_vtk_files_are_readable(sed_case):
 def test_vtk_bad_case(tmp_path):
     r = run("sphdemToVTK", "-case", tmp_path / "missing")
     assert r.returncode == 1 and "does not exist" in r.stderr
+
+
+@pytest.mark.parametrize("kind", ["cubic", "fcc"])
+def test_seed_fluid_lattice(tmp_path, kind):
+    """sphdemSeed's fluid lattices: simple cubic and face-centred cubic fill a periodic box with
+    the volume Delta^3 per particle (m/rho exact), the fcc one with its twelve nearest neighbours
+    at a / sqrt 2 (a = Delta 4^(1/3), fitted to the box)."""
+    case = tmp_path / kind
+    write_constant(case, release=0.0)
+    write_dict(case, "system/controlDict", "endTime 0.01;\nwriteInterval 0.01;\n")
+    spacing, box = 2e-4, (0.004, 0.004, 0.002)
+    write_dict(case, "system/seedDict", f"fluid {{ spacing {spacing}; lattice {kind}; density uniform; "
+               f"regions {{ water {{ type box; min (0 0 0); max ({box[0]} {box[1]} {box[2]}); }} }} }}\n")
+    r = subprocess.run([sc.find_tool("sphdemSeed"), "-case", str(case)], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+    with h5py.File(case / "0" / "particles.h5", "r") as f:
+        x = f["fluid/position"][:]
+        m = f["fluid/mass"][:]
+        rho = f["fluid/density"][:]
+    if kind == "cubic":
+        n = [round(b / spacing) for b in box]
+        cell = np.array(box) / n
+        assert len(x) == n[0] * n[1] * n[2]
+        vol = cell.prod()
+    else:
+        n = [round(b / (spacing * 4 ** (1 / 3))) for b in box]
+        cell = np.array(box) / n
+        assert len(x) == 4 * n[0] * n[1] * n[2]
+        vol = cell.prod() / 4
+    assert np.allclose(m / rho, vol, rtol=1e-12)
+    assert abs(m.sum() / rho[0] - np.prod(box)) < 1e-9 * np.prod(box)
+    assert x[:, 2].min() > 0 and x[:, 2].max() < box[2]
+    # nearest neighbours, periodic in x and y
+    L = np.array([box[0], box[1], 1e9])
+    sample = x[:: max(1, len(x) // 200)]
+    d = sample[:, None, :] - x[None, :, :]
+    d -= L * np.round(d / L)
+    r2 = np.sort((d ** 2).sum(axis=2), axis=1)[:, 1:]
+    if kind == "cubic":
+        assert np.allclose(np.sqrt(r2[:, 0]), cell.min(), rtol=1e-9)
+    else:
+        face = np.sqrt(np.array([cell[0] ** 2 + cell[1] ** 2, cell[0] ** 2 + cell[2] ** 2,
+                                 cell[1] ** 2 + cell[2] ** 2])) / 2
+        interior = (sample[:, 2] > cell[2]) & (sample[:, 2] < box[2] - cell[2])
+        # twelve neighbours at the face diagonals' halves (four on each of the three faces)
+        near = np.sqrt(r2[interior, :12])
+        assert np.allclose(np.sort(near, axis=1), np.repeat(np.sort(face), 4)[None, :], rtol=1e-9)
+        assert np.sqrt(r2[interior, 12]).min() > 1.2 * face.max()

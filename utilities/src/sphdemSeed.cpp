@@ -107,7 +107,11 @@ Shape shape_of(const ParamStore& p, const std::string& base, const std::string& 
 // for): x and y are fitted to the box (periodic cross-sections need that), z takes the spacing
 // the volume leaves, and the layers are centred in the box (the lattice may be up to half a
 // spacing shorter or taller than the box).
-void lattice(const Shape& sh, double sp, std::vector<Vec3>& out, Vec3& cell, double cell_volume = 0) {
+// fcc: a face-centred cubic lattice instead, four points per cell (the cell's edge sp 4^(1/3), so
+// that each point keeps the volume sp^3: cell holds the cell, a quarter of its volume per point).
+void lattice(const Shape& sh, double sp, std::vector<Vec3>& out, Vec3& cell, double cell_volume = 0,
+             bool fcc = false) {
+  if (fcc) sp *= std::cbrt(4.0);
   int n[3];
   for (int a = 0; a < 3; ++a) {
     const double L = sh.hi[a] - sh.lo[a];
@@ -121,12 +125,20 @@ void lattice(const Shape& sh, double sp, std::vector<Vec3>& out, Vec3& cell, dou
     n[2] = std::max(1, static_cast<int>(std::lround(L / cell[2])));
     z0 = 0.5 * (L - n[2] * cell[2]);
   }
+  // (fcc: the four sites at the cell's corner and face centres, shifted by a quarter cell so that
+  // the lattice sits symmetrically in the box, as the cubic one does by half a cell)
+  static const double kFcc[4][3] = {{0.25, 0.25, 0.25}, {0.75, 0.75, 0.25}, {0.75, 0.25, 0.75}, {0.25, 0.75, 0.75}};
+  static const double kCubic[1][3] = {{0.5, 0.5, 0.5}};
+  const double(*basis)[3] = fcc ? kFcc : kCubic;
+  const int nb = fcc ? 4 : 1;
   for (int k = 0; k < n[2]; ++k)
     for (int j = 0; j < n[1]; ++j)
-      for (int i = 0; i < n[0]; ++i) {
-        const Vec3 x = sh.lo + Vec3((i + 0.5) * cell[0], (j + 0.5) * cell[1], z0 + (k + 0.5) * cell[2]);
-        if (sh.inside(x)) out.push_back(x);
-      }
+      for (int i = 0; i < n[0]; ++i)
+        for (int b = 0; b < nb; ++b) {
+          const Vec3 x = sh.lo + Vec3((i + basis[b][0]) * cell[0], (j + basis[b][1]) * cell[1],
+                                      z0 + (k + basis[b][2]) * cell[2]);
+          if (sh.inside(x)) out.push_back(x);
+        }
 }
 
 }  // namespace
@@ -165,6 +177,7 @@ int main(int argc, char** argv) {
           throw Error(Status::SPHDEM_ERR_INPUT, "system/seedDict: fluid/density hydrostatic needs gravity along z (constant/g/value)");
       }
       double H = -1e300;
+      const bool fcc = p.word(SD + "/fluid/lattice") == "fcc";
       std::vector<std::pair<std::vector<Vec3>, std::pair<Vec3, double>>> per;  // points, (cell, eps)
       std::vector<Vec3> vel;
       for (const auto& name : fregions) {
@@ -174,7 +187,7 @@ int main(int argc, char** argv) {
         if (!(eps > 0)) throw Error(Status::SPHDEM_ERR_INPUT, loc + ": porosity must be positive");
         std::vector<Vec3> pts;
         Vec3 cell;
-        lattice(sh, spacing * std::pow(eps, -1.0 / 3.0), pts, cell);
+        lattice(sh, spacing * std::pow(eps, -1.0 / 3.0), pts, cell, 0, fcc);
         if (pts.empty()) throw Error(Status::SPHDEM_ERR_INPUT, loc + ": the region holds no lattice point (smaller than the spacing?)");
         H = std::max(H, sh.hi[2]);
         per.push_back({pts, {cell, eps}});
@@ -184,14 +197,14 @@ int main(int argc, char** argv) {
       const double B = hydro ? rho0 * cs * cs / gam : 1;
       for (std::size_t r = 0; r < per.size(); ++r) {
         const Vec3 cell = per[r].second.first;
-        const double eps = per[r].second.second, vol = cell[0] * cell[1] * cell[2];
+        const double eps = per[r].second.second, vol = cell[0] * cell[1] * cell[2] / (fcc ? 4.0 : 1.0);
         for (const Vec3& x : per[r].first) {
           double rf = rho0;
           if (hydro) rf = rho0 * std::pow(std::max(0.0, rho0 * std::abs(g[2]) * (H - x[2])) / B + 1.0, 1.0 / gam);
           fl.x.insert(fl.x.end(), {x[0], x[1], x[2]});
           fl.v.insert(fl.v.end(), {vel[r][0], vel[r][1], vel[r][2]});
           fl.rho.push_back(eps * rf);
-          fl.m.push_back(eps * rf * vol);  // m/rho = the lattice cell volume exactly
+          fl.m.push_back(eps * rf * vol);  // m/rho = the lattice cell's volume per point exactly
           fl_eps.push_back(eps);
         }
       }
