@@ -8,11 +8,12 @@
 
 #ifdef __AVX512F__
 #include <immintrin.h>
-// GCC 12 warns, wrongly, that the undefined pass-through operand inside AVX-512 intrinsics
-// (_mm512_undefined_pd) may be used uninitialized (GCC bug 105593, fixed in GCC 13)
-#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ < 13
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #endif
+// GCC 12 warns, wrongly, that the undefined pass-through operand inside AVX-512 intrinsics
+// (_mm512_undefined_pd) may be used uninitialized (GCC bug 105593, fixed in GCC 13): silenced from
+// the vector contact kernel to the end of the contact pass that inlines it
+#if defined(__AVX512F__) && defined(__GNUC__) && !defined(__clang__) && __GNUC__ < 13
+#define SPHDEM_GCC105593 1
 #endif
 
 #include "filter.hpp"
@@ -682,6 +683,10 @@ struct ContactScratch {
   alignas(64) std::uint8_t on[kCap + 8];
 };
 
+#ifdef SPHDEM_GCC105593
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #ifdef __AVX512F__
 // The contact pass's pairs eight list entries at a time (AVX-512): the same arithmetic as
 // contacts_loop's scalar pair (law, tangential spring), lane by lane, without a branch, so that
@@ -1189,6 +1194,10 @@ void Solver::contacts_loop() {
   max_overlap_ = omax;
   if constexpr (Fric) hist_mirrored_ = false;
 }
+
+#ifdef SPHDEM_GCC105593
+#pragma GCC diagnostic pop
+#endif
 
 void Solver::stage_contacts() {
   const bool hz = mdl_.contact == ContactModel::Hertz;
