@@ -393,10 +393,13 @@ void Solver::build_incoming() {
     }
   }
   cl.in_pos.resize(ne);
+#ifdef __AVX512F__
+  // (the owner per entry: read by the vector contact pass only)
   cl.own.resize(ne);
 #pragma omp parallel for schedule(static) num_threads(threads_for(n, nt))
   for (std::int64_t i = 0; i < n; ++i)
     for (std::int32_t c = cl.start[i]; c < cl.start[i + 1]; ++c) cl.own[c] = static_cast<std::int32_t>(i);
+#endif
 #pragma omp parallel for schedule(static) num_threads(threads_for(n, nt))
   for (std::int64_t i = 0; i < n; ++i) {
     std::sort(ent.begin() + cl.in_start[i], ent.begin() + cl.in_start[i + 1]);
@@ -996,6 +999,14 @@ void Solver::contacts_loop() {
   const int nth = omp_threads(), me = omp_thread();
   auto before = [CST](long long i) -> long long { return CST ? CST[i] : 0; };  // (no list without grains)
   const std::int64_t i_begin = balanced_first(before, n, 1, me, nth), i_end = balanced_first(before, n, 1, me + 1, nth);
+  // the separation of entry c's pair for an owner i that crossed a periodic face since the build:
+  // its own position and the partner's image as a new search would find them (both passes)
+  auto crossed_rij = [&](std::int64_t i, std::int32_t c) -> Vec3 {
+    PackSource src = g.cand[cl.slot[c]];
+    for (int ax = 0; ax < 3; ++ax)
+      src.shift[ax] = static_cast<std::int8_t>(src.shift[ax] - WR[3 * src.src + ax] + WR[3 * i + ax]);
+    return gr_.x[i] - image_position(gr_.x[src.src], src, L);
+  };
   // one grain's pairs and planes: its entries evaluated here, or (scr) taken from a chunk of them
   // evaluated eight at a time (scratch index: entry - cb)
   auto grain = [&](std::int64_t i, const ContactScratch* scr, std::int32_t cb) {
@@ -1083,13 +1094,7 @@ void Solver::contacts_loop() {
         if constexpr (Rot) __builtin_prefetch(reinterpret_cast<const char*>(ahead) + 64);
       }
       const GrainPacked::Slot& p = CS[lst[c]];
-      Vec3 rij(xi[0] - p.x, xi[1] - p.y, xi[2] - p.z);
-      if (crossed) {
-        PackSource src = g.cand[lst[c]];
-        for (int ax = 0; ax < 3; ++ax)
-          src.shift[ax] = static_cast<std::int8_t>(src.shift[ax] - WR[3 * src.src + ax] + WR[3 * i + ax]);
-        rij = xi - image_position(gr_.x[src.src], src, L);
-      }
+      const Vec3 rij = crossed ? crossed_rij(i, c) : Vec3(xi[0] - p.x, xi[1] - p.y, xi[2] - p.z);
       const double rs = p.r;
       const double sum_r = ri + rs;
       const double r2 = rij.squaredNorm();
@@ -1138,40 +1143,30 @@ void Solver::contacts_loop() {
   // eight entries at a time, in chunks of whole rows (a row longer than a chunk: one by one); not
   // with rolling resistance
   if constexpr (!Roll) {
-    {
-      using LawV = typename VectorLaw<Law>::type;
-      const LawV lawv(law);
-      ContactScratch scr;
-      V8 om(0.0);
-      const double* slots = reinterpret_cast<const double*>(CS);
-      static_assert(sizeof(GrainPacked::Slot) == 16 * sizeof(double), "contact_entries_avx512: the slot's layout");
-      std::int64_t i = i_begin;
-      // a grain that crossed a periodic face since the build: its own position and its partners'
-      // images as a new search would find them (see grain())
-      auto crossed_rij = [&](std::int32_t i, std::int32_t c) -> Vec3 {
-        PackSource src = g.cand[cl.slot[c]];
-        for (int ax = 0; ax < 3; ++ax)
-          src.shift[ax] = static_cast<std::int8_t>(src.shift[ax] - WR[3 * src.src + ax] + WR[3 * i + ax]);
-        return gr_.x[i] - image_position(gr_.x[src.src], src, L);
-      };
-      while (i < i_end) {
-        const std::int32_t cb = CST[i];
-        std::int64_t ie = i;
-        while (ie < i_end && CST[ie + 1] - cb <= ContactScratch::kCap) ++ie;
-        if (ie == i) {
-          grain(i++, nullptr, 0);
-          continue;
-        }
-        contact_entries_avx512<LawV, Fric>(slots, cl.own.data(), cl.slot.data(), SPR, SON, cb, CST[ie], lawv, dt,
-                                           kt_ratio, sqrt_ratio, mu, scr, om, nei, IP, PF, WR,
-                                           crossed_rij);
-        for (; i < ie; ++i) grain(i, &scr, cb);
+    using LawV = typename VectorLaw<Law>::type;
+    const LawV lawv(law);
+    ContactScratch scr;
+    V8 om(0.0);
+    const double* slots = reinterpret_cast<const double*>(CS);
+    static_assert(sizeof(GrainPacked::Slot) == 16 * sizeof(double), "contact_entries_avx512: the slot's layout");
+    std::int64_t i = i_begin;
+    while (i < i_end) {
+      const std::int32_t cb = CST[i];
+      std::int64_t ie = i;
+      while (ie < i_end && CST[ie + 1] - cb <= ContactScratch::kCap) ++ie;
+      if (ie == i) {
+        grain(i++, nullptr, 0);
+        continue;
       }
-      alignas(64) double oml[8];
-      _mm512_store_pd(oml, om.v);
-      for (double o : oml) omax = std::max(omax, o);
-      done = true;
+      contact_entries_avx512<LawV, Fric>(slots, cl.own.data(), cl.slot.data(), SPR, SON, cb, CST[ie], lawv, dt,
+                                         kt_ratio, sqrt_ratio, mu, scr, om, nei, IP, PF, WR,
+                                         crossed_rij);
+      for (; i < ie; ++i) grain(i, &scr, cb);
     }
+    alignas(64) double oml[8];
+    _mm512_store_pd(oml, om.v);
+    for (double o : oml) omax = std::max(omax, o);
+    done = true;
   }
 #endif
   if (!done)

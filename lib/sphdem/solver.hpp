@@ -362,13 +362,13 @@ class Solver {
   // in_start: per grain, the range of the entries of the other grains that name it (its other side
   // of those pairs) in the canonical order of their owners' keys, and in_pos, per entry, its place
   // there; pf: in that order (at in_pos of the entry), the force on the owner and (with rotation,
-  // the next element) the torque on the partner of the last evaluation, so that the pass that sums them per partner reads them
-  // in sequence (scattered writes in the pair pass instead of scattered reads); spr/son: per entry, the
-  // tangential spring (see springs_from_hist in dem.cpp).
+  // the next element) the torque on the partner of the last evaluation, so that the pass that sums
+  // them per partner reads them in sequence (scattered writes in the pair pass instead of scattered
+  // reads); spr/son: per entry, the tangential spring (see springs_from_hist in dem.cpp).
   struct ContactList {
     std::vector<std::int32_t> start, slot;
     std::vector<std::int32_t> in_start, in_pos;
-    std::vector<std::int32_t> own;  // per entry, the grain whose row holds it
+    std::vector<std::int32_t> own;  // per entry, the grain whose row holds it (AVX-512 builds)
     std::vector<std::int64_t> key;  // per packed slot: partner id * 27 + image code
     static std::int64_t make_key(Index id, int image) { return static_cast<std::int64_t>(id) * 27 + image; }
     static int image_code(const std::int8_t shift[3]) { return (shift[0] + 1) * 9 + (shift[1] + 1) * 3 + (shift[2] + 1); }
