@@ -317,8 +317,8 @@ std::vector<ParamSpec> build_specs() {
   v.push_back(R("system/sphSchemes/parallel/neighbourSkin", D0, "-", "0.05", 0, 1, "fluid",
                 "the fluid's neighbour structure holds the pairs closer than 2 h_max (1 + neighbourSkin) and "
                 "is reused until the particles may have moved, or h grown, by half that skin (a bound from "
-                "the largest speed and h growth of each step; rebuilt after a re-sort, a periodic wrap, a "
-                "write or a change of the particles; 0, and every step with coupling: searched every step)"));
+                "the largest speed and h growth of each step; rebuilt after a re-sort, a write or a change of "
+                "the particles, not when a particle crosses a periodic face; 0: searched every step)"));
   v.push_back(I("system/sphSchemes/parallel/sortInterval", "20", 1, 1e9, "core",
                 "re-sort particles in cell order every this many steps (memory locality)"));
   // ---- system/controlDict: the run ------------------------------------------------------------

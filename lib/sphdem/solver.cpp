@@ -318,11 +318,10 @@ void Solver::resolve_model() {
   m.threads = static_cast<int>(p.integer("system/sphSchemes/parallel/threads"));
   m.sort_interval = static_cast<int>(p.integer("system/sphSchemes/parallel/sortInterval"));
   m.contact_skin = p.real("system/sphSchemes/parallel/contactSkin");
-  // With coupling the fluid's neighbour structure is searched every step: the coupling's grain
-  // queries search its grid from the grains' positions, and with the skin they visit larger cells
-  // and the skin's candidates, which cost the porous block more than the reuse saved (the 55k
-  // block at 2 threads: 0.682, 0.680 -> 0.659, 0.667 M particle-steps/s)
-  m.fluid_skin = eff_.coupling ? 0.0 : p.real("system/sphSchemes/parallel/neighbourSkin");
+  // (with coupling too: the grains' queries of the fluid's grid visit larger cells with the skin,
+  // but in a periodic box the structure was rebuilt at every step anyway while a particle crossing
+  // a face forced it, which it no longer does: FluidPacked::unwrap)
+  m.fluid_skin = p.real("system/sphSchemes/parallel/neighbourSkin");
   if (eff_.gravity) m.g = p.vector("constant/g/value"); else m.g = Vec3::Zero();
   if (eff_.fluid) {
     m.kernel = p.word("system/sphSchemes/kernel") == "cubicSpline" ? KernelType::CubicSpline : KernelType::WendlandC2;
@@ -856,7 +855,37 @@ void Solver::wrap_periodic() {
     }
     return moved != 0;
   };
-  if (wrap(fl_.x)) ++fluid_gen_;  // (the fluid pack's images follow their sources)
+  // The fluid's neighbour structure, if it may be reused, keeps each particle's slots where they
+  // were (their positions continue across the face: FluidPacked::unwrap); any other state of it
+  // (stale, no skin, a particle that crossed twice the same way) is rebuilt at the next step.
+  FluidPacked& p = fp_;
+  const bool track = p.skin > 0 && p.built_gen == fluid_gen_ && p.owned_slot.size() == fl_.size() &&
+                     p.unwrap.size() == fl_.size();
+  if (!track) {
+    if (wrap(fl_.x)) ++fluid_gen_;  // (the fluid pack's images follow their sources)
+  } else {
+    const std::int64_t n = static_cast<std::int64_t>(fl_.size());
+    double* __restrict X = vec_data(fl_.x);
+    std::uint8_t* __restrict U = p.unwrap.data();
+    int moved = 0, lost = 0;
+#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt)) reduction(| : moved, lost)
+    for (std::int64_t i = 0; i < n; ++i) {
+      int u[3] = {U[i] % 3 - 1, (U[i] / 3) % 3 - 1, U[i] / 9 - 1};
+      bool mv = false;
+      for (int ax = 0; ax < 3; ++ax) {
+        if (!per[ax]) continue;
+        double& x = X[3 * i + ax];
+        while (x < lo[ax]) { x += len[ax]; --u[ax]; mv = true; }
+        while (x >= hi[ax]) { x -= len[ax]; ++u[ax]; mv = true; }
+      }
+      if (!mv) continue;
+      moved = 1;
+      if (u[0] < -1 || u[0] > 1 || u[1] < -1 || u[1] > 1 || u[2] < -1 || u[2] > 1) lost = 1;
+      else U[i] = static_cast<std::uint8_t>((u[0] + 1) + 3 * (u[1] + 1) + 9 * (u[2] + 1));
+    }
+    if (lost) ++fluid_gen_;
+    if (moved) p.wrapped = true;
+  }
   wrap(gr_.x);
 }
 

@@ -285,6 +285,12 @@ class Solver {
     double skin = 0;
     std::uint64_t built_gen = ~std::uint64_t{0};
     bool reused = false;
+    // A fluid particle that crosses a periodic face keeps its slots: per owned particle, the box
+    // lengths (a shift code, 13: none) to add to its wrapped position to get the position the
+    // slots follow since the build, continuous (held in periodic boxes that reuse the structure;
+    // 'wrapped': some particle has crossed since the build).
+    big_vector<std::uint8_t> unwrap;
+    bool wrapped = false;
     long long builds = 0;
     bool has_irho = true;  // irho is held (Morris viscosity, coupling)
     bool has_rho = true;   // rho is held (artificial or Monaghan viscosity)

@@ -94,9 +94,17 @@ void Solver::stage_fluid_pack() {
   const std::int64_t nci = static_cast<std::int64_t>(p.src.size());
   const bool uh = mdl_.h_const, has_eps = !fl_.eps.empty();
   const Vec3 L = box_.length();
+  // (the fluid's positions continued across the periodic faces crossed since the build)
+  const std::uint8_t* __restrict U = reuse && p.wrapped ? p.unwrap.data() : nullptr;
 #pragma omp parallel for schedule(static) num_threads(nt)
   for (std::int64_t s = 0; s < nci; ++s) {
-    const PackSource src = p.source(static_cast<std::int32_t>(s));
+    PackSource src = p.source(static_cast<std::int32_t>(s));
+    if (U && src.src >= 0 && U[src.src] != 13) {
+      const int u = U[src.src];
+      src.shift[0] = static_cast<std::int8_t>(src.shift[0] + u % 3 - 1);
+      src.shift[1] = static_cast<std::int8_t>(src.shift[1] + (u / 3) % 3 - 1);
+      src.shift[2] = static_cast<std::int8_t>(src.shift[2] + u / 9 - 1);
+    }
     const Vec3 x = image_position(src.src >= 0 ? fl_.x[src.src] : wl_.x[-1 - src.src], src, L);
     p.x[s] = x[0];
     p.y[s] = x[1];
@@ -191,6 +199,10 @@ void Solver::build_fluid_pack() {
   p.skin = mdl_.fluid_skin * 2.0 * hmax;
   p.built_gen = fluid_gen_;
   ++p.builds;
+  // (the crossings of periodic faces are counted from this build on, where it may be reused)
+  if (p.skin > 0 && (box_.periodic[0] || box_.periodic[1] || box_.periodic[2])) p.unwrap.assign(nf, 13);
+  else release(p.unwrap);
+  p.wrapped = false;
   fluid_drift_ = 0;
   fluid_dh_ = 0;
   double range = 2.0 * hmax;

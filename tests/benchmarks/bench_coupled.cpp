@@ -49,6 +49,7 @@ int main(int argc, char** argv) {
   const auto& p0 = ms.p0;
   const auto& p1 = ms.p1;
   const std::string lim = bench::info_text(s, "dtLimiter");
+  const double builds = scenes::info(s, "neighbourBuilds") - ms.builds0;
   const std::string effects = bench::info_text(s, "effects");
   std::string eff_word;
   for (char c : effects) eff_word += c == ' ' ? '+' : c;
@@ -69,6 +70,7 @@ int main(int argc, char** argv) {
       .add("pairs", nb * static_cast<double>(nf) * steps / sec)
       .add("dt_mean", (t_sim1 - t_sim0) / steps)
       .add("dt_limiter", lim.empty() ? std::string("-") : lim)
+      .add("fluid_builds", static_cast<long long>(builds))
       .add("peak_kib", rss)
       .add("kib_per_particle", static_cast<double>(rss) / static_cast<double>(nf + ng))
       .add("effects", eff_word)

@@ -4,7 +4,8 @@
 // fluid layer sliding over a floor through periodic faces (wraps, fast drift), each with the
 // variable smoothing length and with smoothingLength constant. Both scenes must rebuild for the
 // drift (not only at the re-sorts), and reuse the structure in between. A host's positions rebuild
-// it, its forces do not.
+// it, its forces do not. Fluid and grains crossing periodic faces at most steps, coupled: rebuilt
+// for the drift only, the same run up to rounding.
 // Also: smoothingLength constant holds h = hFactor (m/rho_0)^(1/3) and Omega = 1 while the
 // density changes, and refuses coupling and particles of different masses, naming the keyword.
 #include <algorithm>
@@ -127,6 +128,99 @@ void test_dambreak_constant_h(void**) { compare(false, true); }
 void test_sliding_layer_variable_h(void**) { compare(true, false); }
 void test_sliding_layer_constant_h(void**) { compare(true, true); }
 
+// Fluid and grains crossing the periodic faces at most steps (a jittered lattice moving across
+// the column of physics.md §4, grains among it, coupled both ways): the reused structure keeps a
+// crossed particle's slots (its position continued across the face), so that it is rebuilt for
+// the drift only, and the run is the one that searches every step up to rounding.
+struct CrossingRun {
+  std::vector<double> x, xg;
+  double builds = 0;
+  int crossing_steps = 0;
+};
+CrossingRun crossing_run(double skin, int steps) {
+  scenes::Column c;
+  sphdem_solver* s = nullptr;
+  SPHDEM_CHECK(s, sphdem_create(&s));
+  const double D = c.L / c.NX;
+  const double lo[3] = {0, 0, -5 * D}, hi[3] = {c.L, c.L, c.top};
+  SPHDEM_CHECK(s, sphdem_param_set_vector(s, "constant/domain/min", lo));
+  SPHDEM_CHECK(s, sphdem_param_set_vector(s, "constant/domain/max", hi));
+  SPHDEM_CHECK(s, sphdem_param_set_word(s, "constant/domain/periodic", "(x y)"));
+  SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/transportProperties/soundSpeed", c.cs));
+  SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/transportProperties/rho", c.rho0));
+  SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/transportProperties/nu", c.nu));
+  SPHDEM_CHECK(s, sphdem_param_set_word(s, "constant/physicsProperties/effects",
+                                        "(fluid viscosity gravity walls grains coupling drag twoWay)"));
+  SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/grainProperties/rho", 2500.0));
+  SPHDEM_CHECK(s, sphdem_param_set_int(s, "system/sphSchemes/parallel/sortInterval", 1000));
+  SPHDEM_CHECK(s, sphdem_param_set_real(s, "system/sphSchemes/parallel/neighbourSkin", skin));
+  const double flo[3] = {0, 0, 0}, fhi[3] = {c.L, c.L, c.H};
+  scenes::Lattice f = scenes::fluid_box(flo, fhi, D, c.rho0, c.cs, true);
+  scenes::Lattice w = scenes::wall_layers(flo, fhi, D, 0.0, 4, true, c.rho0);
+  const std::size_t nf = f.m.size();
+  std::vector<double> v(3 * nf);
+  unsigned r = 12345u;
+  auto jitter = [&r] {  // in [-0.15, 0.15): the particles reach a face at different steps
+    r = r * 1664525u + 1013904223u;
+    return 0.3 * ((r >> 8) / 16777216.0 - 0.5);
+  };
+  for (std::size_t i = 0; i < nf; ++i) {
+    f.x[3 * i] += jitter() * D;
+    f.x[3 * i + 1] += jitter() * D;
+    v[3 * i] = 0.2;
+    v[3 * i + 1] = 0.07;
+  }
+  std::vector<double> xg, vg, dg;
+  for (int j = 0; j < 4; ++j)
+    for (int i = 0; i < 4; ++i) {
+      xg.insert(xg.end(), {(i + 0.3) * c.L / 4 + 0.1 * j * D, (j + 0.6) * c.L / 4, 0.003 + 0.0005 * ((i + j) % 3)});
+      vg.insert(vg.end(), {0.2, 0.07, 0.0});
+      dg.push_back(1e-4);
+    }
+  SPHDEM_CHECK(s, sphdem_fluid_add(s, (int64_t)nf, f.x.data(), v.data(), f.m.data(), f.rho.data(), nullptr));
+  SPHDEM_CHECK(s, sphdem_walls_add(s, (int64_t)w.m.size(), w.x.data(), w.m.data(), nullptr, nullptr));
+  SPHDEM_CHECK(s, sphdem_grains_add(s, (int64_t)dg.size(), xg.data(), vg.data(), dg.data(), nullptr, nullptr));
+  SPHDEM_CHECK(s, sphdem_initialize(s));
+  CrossingRun o;
+  const double b0 = scenes::info(s, "neighbourBuilds");
+  std::vector<double> x0 = scenes::field(s, SPHDEM_PHASE_FLUID, "position");
+  for (int i = 0; i < steps; ++i) {
+    SPHDEM_CHECK(s, sphdem_step_once(s, 0, nullptr));
+    const std::vector<double> x1 = scenes::field(s, SPHDEM_PHASE_FLUID, "position");
+    bool crossed = false;
+    for (std::size_t k = 0; k < x1.size(); ++k) crossed = crossed || std::abs(x1[k] - x0[k]) > 0.5 * c.L;
+    o.crossing_steps += crossed ? 1 : 0;
+    x0 = x1;
+  }
+  o.builds = scenes::info(s, "neighbourBuilds") - b0;
+  o.x = x0;
+  o.xg = scenes::field(s, SPHDEM_PHASE_GRAIN, "position");
+  sphdem_destroy(&s);
+  return o;
+}
+
+void test_periodic_crossings_coupled(void**) {
+  const int steps = 200;
+  const CrossingRun every = crossing_run(0.0, steps), dflt = crossing_run(0.05, steps);
+  auto diff = [](const std::vector<double>& a, const std::vector<double>& b) {
+    assert_int_equal(a.size(), b.size());
+    double d = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) d = std::max(d, std::abs(a[i] - b[i]));
+    return d / (0.004 / 10);
+  };
+  const double df = diff(every.x, dflt.x), dg = diff(every.xg, dflt.xg);
+  std::printf("periodic crossings, coupled: %d steps, %d with a fluid particle crossing a face; builds %.0f searching every "
+              "step, %.0f with the default skin; max position difference %.2e (fluid), %.2e (grains) lattice spacings\n",
+              steps, dflt.crossing_steps, every.builds, dflt.builds, df, dg);
+  assert_true(every.crossing_steps == dflt.crossing_steps);
+  assert_true(dflt.crossing_steps > steps / 4);
+  assert_true(every.builds == steps);
+  // rebuilt for the drift, not for the crossings (each of which would rebuild it)
+  assert_true(dflt.builds >= 2 && dflt.builds < 0.5 * dflt.crossing_steps);
+  assert_true(df < 1e-9);
+  assert_true(dg < 1e-9);
+}
+
 // smoothingLength constant: h = hFactor D everywhere and Omega = 1 while the density departs from rho_0
 void test_constant_h_fields(void**) {
   Scene sc;
@@ -217,6 +311,7 @@ void test_constant_h_refuses_coupling(void**) {
 int main() {
   const CMUnitTest tests[] = {cmocka_unit_test(test_dambreak_variable_h), cmocka_unit_test(test_dambreak_constant_h),
                               cmocka_unit_test(test_sliding_layer_variable_h), cmocka_unit_test(test_sliding_layer_constant_h),
+                              cmocka_unit_test(test_periodic_crossings_coupled),
                               cmocka_unit_test(test_host_fields), cmocka_unit_test(test_constant_h_fields), cmocka_unit_test(test_constant_h_refuses_two_masses),
                               cmocka_unit_test(test_constant_h_refuses_coupling)};
   return cmocka_run_group_tests(tests, nullptr, nullptr);
