@@ -994,11 +994,17 @@ void Solver::contacts_loop() {
   // imbalance they removed).
   const std::int32_t* __restrict CST = cl.start.data();
   const std::int32_t* __restrict IP = cl.in_pos.data();
+  // (in the shares of the work the threads' times gave: parallel.hpp, SplitShares)
+  SplitShares& shares = balance_.contacts;
+  int team = 1;
 #pragma omp parallel num_threads(nt) reduction(max : omax)
   {
   const int nth = omp_threads(), me = omp_thread();
+  if (me == 0) team = nth;
+  const double t0 = wall_seconds();
   auto before = [CST](long long i) -> long long { return CST ? CST[i] : 0; };  // (no list without grains)
-  const std::int64_t i_begin = balanced_first(before, n, 1, me, nth), i_end = balanced_first(before, n, 1, me + 1, nth);
+  const std::int64_t i_begin = balanced_first(before, n, 1, me, nth, &shares),
+                     i_end = balanced_first(before, n, 1, me + 1, nth, &shares);
   // the separation of entry c's pair for an owner i that crossed a periodic face since the build:
   // its own position and the partner's image as a new search would find them (both passes)
   auto crossed_rij = [&](std::int64_t i, std::int32_t c) -> Vec3 {
@@ -1171,6 +1177,7 @@ void Solver::contacts_loop() {
 #endif
   if (!done)
     for (std::int64_t i = i_begin; i < i_end; ++i) grain(i, nullptr, 0);
+  shares.record(me, wall_seconds() - t0);
 #pragma omp barrier
 #pragma omp for schedule(static)
   for (std::int64_t i = 0; i < n; ++i) {
@@ -1186,6 +1193,7 @@ void Solver::contacts_loop() {
     }
   }
   }
+  shares.update(team);
   max_overlap_ = omax;
   if constexpr (Fric) hist_mirrored_ = false;
 }

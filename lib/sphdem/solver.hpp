@@ -18,6 +18,7 @@
 
 #include "grid.hpp"
 #include "kernel.hpp"
+#include "parallel.hpp"
 #include "params.hpp"
 #include "profile.hpp"
 #include "filter.hpp"
@@ -320,6 +321,10 @@ class Solver {
     std::vector<std::int64_t> cmask_at, wmask_at;
     std::uint64_t epoch = 0, cmask_epoch = 0, wmask_epoch = 0;
   } fp_;
+  // The learned shares of the pair loops' contiguous splits between threads (parallel.hpp)
+  struct Balance {
+    SplitShares continuity, momentum, wall_velocity, wall_pressure, contacts;
+  } balance_;
   struct GrainPacked {
     std::vector<double> x, y, z, vx, vy, vz, d, m, V;
     std::vector<double> fsx, fsy, fsz;  // f_j / S_j of the source grain (twoWay)

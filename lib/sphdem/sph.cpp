@@ -391,14 +391,18 @@ void wall_loop(Solver& S, const Model& mdl, WallSet& wl, bool with_pressure, int
   const double h4_u = filter_cut2(mdl.h_uniform, p.skin);
   if (replay && p.wmask_epoch != p.epoch)
     throw Error(Status::SPHDEM_ERR_INTERNAL, "wall pressure stage without the wall velocity stage's neighbour masks");
+  SplitShares& shares = with_pressure ? S.balance_.wall_pressure : S.balance_.wall_velocity;
+  int team = 1;
 #pragma omp parallel num_threads(nt)
   {
     NeighbourScratch& nb = S.scratch(omp_thread());
-    // contiguous ranges of equal candidate counts (the masks' sizes), the same in both wall passes
+    // contiguous ranges of equal candidate counts (the masks' sizes), in the shares the threads'
+    // times gave
+    const double t0 = wall_seconds();
     const std::int64_t* __restrict at = p.wmask_at.data();
     auto before = [at](long long q) { return at[q]; };
-    const std::int64_t q0 = balanced_first(before, nws, kQueryCost, omp_thread(), omp_threads());
-    const std::int64_t q1 = balanced_first(before, nws, kQueryCost, omp_thread() + 1, omp_threads());
+    const std::int64_t q0 = balanced_first(before, nws, kQueryCost, omp_thread(), omp_threads(), &shares);
+    const std::int64_t q1 = balanced_first(before, nws, kQueryCost, omp_thread() + 1, omp_threads(), &shares);
     for (std::int64_t q = q0; q < q1; ++q) {
       const std::int32_t s = p.wall_slots[q];
       const std::int32_t w = -1 - p.src[s];
@@ -474,7 +478,10 @@ void wall_loop(Solver& S, const Model& mdl, WallSet& wl, bool with_pressure, int
       wl.P[w] = Pw;
       wl.rho[w] = rw;
     }
+    shares.record(omp_thread(), wall_seconds() - t0);
+    if (omp_thread() == 0) team = omp_threads();
   }
+  shares.update(team);
   // the periodic images of the walls: their walls' values
   const std::int64_t nim = static_cast<std::int64_t>(p.wall_images.size());
 #pragma omp parallel for schedule(static) num_threads(threads_for(nim, nt))
@@ -529,11 +536,18 @@ void continuity_loop(Solver& S, const int nt, const double dt, const double h_u)
   std::uint16_t* __restrict NC = p.ncnt.data();
   const std::int64_t* __restrict at = p.cmask_at.data();
   long long bounds[kMaxTeam + 1];
+  SplitShares& shares = S.balance_.continuity;
+  int team = 1;
 #pragma omp parallel num_threads(team_for_split(nt))
   {
     NeighbourScratch& nb = S.scratch(omp_thread());
 #pragma omp single
-    split_by_cost(n, omp_threads(), [&](long long a) { return 16 * (at[a + 1] - at[a]) + 7 * NC[a] + kQueryCost; }, bounds);
+    {
+      split_by_cost(n, omp_threads(), [&](long long a) { return 16 * (at[a + 1] - at[a]) + 7 * NC[a] + kQueryCost; }, bounds,
+                    &shares);
+      team = omp_threads();
+    }
+    const double t0 = wall_seconds();
     const std::int64_t a0 = bounds[omp_thread()], a1 = bounds[omp_thread() + 1];
     for (std::int64_t a = a0; a < a1; ++a) {
       const std::int32_t ka = p.owned_slot[a];
@@ -584,7 +598,9 @@ void continuity_loop(Solver& S, const int nt, const double dt, const double h_u)
       }
       fl.rho[a] += dt * fl.drho[a];
     }
+    shares.record(omp_thread(), wall_seconds() - t0);
   }
+  shares.update(team);
   p.cmask_epoch = p.epoch;
 }
 }  // namespace
@@ -630,11 +646,17 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum, con
   // split by the neighbour counts the continuity pass just took (see there)
   const std::uint16_t* __restrict NC = p.ncnt.data();
   long long bounds[kMaxTeam + 1];
+  SplitShares& shares = S.balance_.momentum;
+  int team = 1;
 #pragma omp parallel num_threads(team_for_split(nt)) reduction(+ : neigh)
   {
     NeighbourScratch& nb = S.scratch(omp_thread());
 #pragma omp single
-    split_by_cost(n, omp_threads(), [&](long long a) { return NC[a] + kQueryCost; }, bounds);
+    {
+      split_by_cost(n, omp_threads(), [&](long long a) { return NC[a] + kQueryCost; }, bounds, &shares);
+      team = omp_threads();
+    }
+    const double t0 = wall_seconds();
     const std::int64_t a0 = bounds[omp_thread()], a1 = bounds[omp_thread() + 1];
     for (std::int64_t a = a0; a < a1; ++a) {
       const std::int32_t ka = p.owned_slot[a];
@@ -709,7 +731,9 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum, con
       if (keep_pv) fl.a_pv[a] = fl.a[a] + (geps ? ((p.P[ka] / fl.rho[a]) * fl.grad_eps[a]).eval() : Vec3::Zero().eval());
       neigh += nn;
     }
+    shares.record(omp_thread(), wall_seconds() - t0);
   }
+  shares.update(team);
   nsum = static_cast<double>(neigh);
 }
 

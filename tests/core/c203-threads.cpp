@@ -2,7 +2,8 @@
 // a fixed order, so one and two threads agree bit for bit; so do 1, 2 and 3 threads for a dense bed
 // of grains with friction and a floor (each pair evaluated once, its force returned to the partner
 // in a second pass). The split of the pair loops between threads (balanced_first) covers every
-// particle once, in contiguous ranges of near-equal work.
+// particle once, in contiguous ranges of near-equal work, or of the shares learned from the
+// threads' times (SplitShares); results do not depend on the shares either.
 #include <cstring>
 #include <random>
 
@@ -12,12 +13,29 @@
 
 using namespace sphdem;
 
-static std::vector<double> run(int threads) {
+// Shares of 1 : 9 for the two parts of a split (what a second core nine times faster would teach),
+// down to the floor of a quarter of an equal share: the runs below start from them.
+static void skew(SplitShares& sh) {
+  sh.update(2);
+  for (int k = 0; k < 12; ++k) {
+    sh.record(0, 9.0 * sh.share(0));
+    sh.record(1, 1.0 * sh.share(1));
+    sh.update(2);
+  }
+}
+static void skew_all(Solver& s) {
+  for (SplitShares* sh : {&s.balance_.continuity, &s.balance_.momentum, &s.balance_.wall_velocity,
+                          &s.balance_.wall_pressure, &s.balance_.contacts})
+    skew(*sh);
+}
+
+static std::vector<double> run(int threads, bool skewed = false) {
   Solver s;
   testscene::periodic_fluid(s, 12, 0.3, 11);
   s.params().set_integer("system/sphSchemes/parallel/threads", threads);
   s.params().set_integer("system/sphSchemes/parallel/sortInterval", 7);
   s.initialize();
+  if (skewed) skew_all(s);
   for (int n = 0; n < 60; ++n) s.step_once();
   std::vector<double> out;
   const std::size_t N = s.count(Phase::Fluid);
@@ -31,9 +49,11 @@ static std::vector<double> run(int threads) {
 }
 
 static void test_one_vs_two_threads(void**) {
-  const auto a = run(1), b = run(2);
+  const auto a = run(1), b = run(2), c = run(2, true);
   assert_int_equal(a.size(), b.size());
   assert_memory_equal(a.data(), b.data(), a.size() * sizeof(double));
+  assert_int_equal(a.size(), c.size());  // (the splits of 1 : 9 at first, then learned)
+  assert_memory_equal(a.data(), c.data(), a.size() * sizeof(double));
 }
 
 // 16 x 16 x 12 grains (3072: above the size from which the light loops run on every thread),
@@ -41,7 +61,7 @@ static void test_one_vs_two_threads(void**) {
 // rolling resistance; re-sorted every 7 steps, so the contact list is rebuilt and carried over; a
 // layer at 0.01 ... 0.11 d from the x faces, moving along x at up to 5 cm/s, crosses them while the list
 // stands (the list is kept across a crossing: its slots, and which thread fills them, change)
-static std::vector<double> run_grains(int threads) {
+static std::vector<double> run_grains(int threads, bool skewed = false) {
   Solver s;
   auto& p = s.params();
   const double d = 1e-3, L = 16 * d;
@@ -65,6 +85,7 @@ static std::vector<double> run_grains(int threads) {
   std::vector<double> rr(dd.size(), 2500.0);
   s.add_grains(dd.size(), x.data(), v.data(), dd.data(), rr.data());
   s.initialize();
+  if (skewed) skew_all(s);
   for (int n = 0; n < 150; ++n) s.step_once();
   std::vector<double> out;
   const std::size_t N = s.count(Phase::Grain);
@@ -86,7 +107,7 @@ static std::vector<double> run_grains(int threads) {
 }
 
 static void test_grains_one_two_three_threads(void**) {
-  const auto a = run_grains(1), b = run_grains(2), c = run_grains(3);
+  const auto a = run_grains(1), b = run_grains(2), c = run_grains(3), d = run_grains(2, true);
   assert_true(a.back() >= 2);  // the list was rebuilt during the run
   assert_true(a[a.size() - 2] > 0);  // and kept across periodic crossings
   std::printf("grains: contact list built %.0f times, kept across a periodic crossing in %.0f steps\n", a.back(),
@@ -95,6 +116,62 @@ static void test_grains_one_two_three_threads(void**) {
   assert_int_equal(a.size(), c.size());
   assert_memory_equal(a.data(), b.data(), a.size() * sizeof(double));
   assert_memory_equal(a.data(), c.data(), a.size() * sizeof(double));
+  assert_int_equal(a.size(), d.size());
+  assert_memory_equal(a.data(), d.data(), a.size() * sizeof(double));
+}
+
+// SplitShares: equal shares at first; from parts timed as on cores of speeds 1 and 3 the shares
+// go to 1/4 and 3/4, where both parts take the same time; they stay put on equal times, ignore a
+// loop too short to time, stop at a quarter of an equal share, and start equal again when the
+// thread count changes. balanced_first with them: contiguous parts covering [0, n) once, each
+// with its share of the cost to within one row.
+static void test_learned_shares(void**) {
+  SplitShares sh;
+  assert_true(sh.before(1, 2) == 0.5);  // (no timing yet)
+  sh.update(2);
+  assert_true(sh.share(0) == 0.5 && sh.share(1) == 0.5);
+  const double work = 1.0, speed[2] = {1.0, 3.0};
+  for (int k = 0; k < 40; ++k) {
+    for (int t = 0; t < 2; ++t) sh.record(t, sh.share(t) * work / speed[t]);
+    sh.update(2);
+  }
+  std::printf("shares learned for speeds 1 : 3: %.6f %.6f\n", sh.share(0), sh.share(1));
+  assert_true(std::abs(sh.share(0) - 0.25) < 1e-6 && std::abs(sh.share(1) - 0.75) < 1e-6);
+  assert_true(std::abs(sh.before(1, 2) - 0.25) < 1e-6);
+  const double s0 = sh.share(0);
+  sh.record(0, 1e-6);  // too short a loop: no change
+  sh.record(1, 1e-5);
+  sh.update(2);
+  assert_true(sh.share(0) == s0);
+  for (int k = 0; k < 40; ++k) {  // a core 100 times slower: a quarter of an equal share, no less
+    sh.record(0, sh.share(0) * 100.0);
+    sh.record(1, sh.share(1));
+    sh.update(2);
+  }
+  assert_true(std::abs(sh.share(0) - 0.125) < 1e-9);
+  sh.update(3);  // another thread count: equal again
+  assert_true(std::abs(sh.share(0) - 1.0 / 3) < 1e-12 && std::abs(sh.before(2, 3) - 2.0 / 3) < 1e-12);
+  // the split with shares 1/4, 3/4 over uneven rows
+  SplitShares q;
+  q.update(2);
+  for (int k = 0; k < 40; ++k) {
+    for (int t = 0; t < 2; ++t) q.record(t, q.share(t) / speed[t]);
+    q.update(2);
+  }
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> R(0, 40);
+  const long long n = 5000, per_item = 3;
+  std::vector<long long> start(n + 1, 0);
+  for (long long i = 0; i < n; ++i) start[i + 1] = start[i] + R(rng);
+  auto before = [&](long long i) { return start[static_cast<std::size_t>(i)]; };
+  const double total = static_cast<double>(start[n] + per_item * n);
+  const long long m = balanced_first(before, n, per_item, 1, 2, &q);
+  assert_int_equal(balanced_first(before, n, per_item, 0, 2, &q), 0);
+  assert_int_equal(balanced_first(before, n, per_item, 2, 2, &q), n);
+  assert_true(std::abs(static_cast<double>(start[m] + per_item * m) - q.share(0) * total) <= 40 + per_item);
+  long long b2[3];
+  split_by_cost(n, 2, [&](long long i) { return start[i + 1] - start[i] + per_item; }, b2, &q);
+  assert_true(b2[0] == 0 && b2[2] == n && std::abs(b2[1] - m) <= 1);
 }
 
 // balanced_first: for costs that are uneven (a CSR start array with rows of 0 ... 40 entries), the
@@ -127,6 +204,6 @@ static void test_balanced_split(void**) {
 
 int main() {
   const CMUnitTest tests[] = {cmocka_unit_test(test_one_vs_two_threads), cmocka_unit_test(test_grains_one_two_three_threads),
-                              cmocka_unit_test(test_balanced_split)};
+                              cmocka_unit_test(test_balanced_split), cmocka_unit_test(test_learned_shares)};
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
