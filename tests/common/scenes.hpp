@@ -134,7 +134,8 @@ struct Column {
   int NX = 10;
 };
 
-inline sphdem_solver* column_solver(const Column& c, const char* effects) {
+// The column's box and fluid properties, no particles yet.
+inline sphdem_solver* column_box(const Column& c, const char* effects) {
   sphdem_solver* s = nullptr;
   SPHDEM_CHECK(s, sphdem_create(&s));
   const double D = c.L / c.NX;
@@ -146,6 +147,12 @@ inline sphdem_solver* column_solver(const Column& c, const char* effects) {
   SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/transportProperties/rho", c.rho0));
   SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/transportProperties/nu", c.nu));
   if (effects) SPHDEM_CHECK(s, sphdem_param_set_word(s, "constant/physicsProperties/effects", effects));
+  return s;
+}
+
+inline sphdem_solver* column_solver(const Column& c, const char* effects) {
+  sphdem_solver* s = column_box(c, effects);
+  const double D = c.L / c.NX;
   const double flo[3] = {0, 0, 0}, fhi[3] = {c.L, c.L, c.H};
   Lattice f = fluid_box(flo, fhi, D, c.rho0, c.cs, true);
   Lattice w = wall_layers(flo, fhi, D, 0.0, 4, true, c.rho0);

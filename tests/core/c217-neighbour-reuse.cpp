@@ -139,18 +139,8 @@ struct CrossingRun {
 };
 CrossingRun crossing_run(double skin, int steps) {
   scenes::Column c;
-  sphdem_solver* s = nullptr;
-  SPHDEM_CHECK(s, sphdem_create(&s));
+  sphdem_solver* s = scenes::column_box(c, "(fluid viscosity gravity walls grains coupling drag twoWay)");
   const double D = c.L / c.NX;
-  const double lo[3] = {0, 0, -5 * D}, hi[3] = {c.L, c.L, c.top};
-  SPHDEM_CHECK(s, sphdem_param_set_vector(s, "constant/domain/min", lo));
-  SPHDEM_CHECK(s, sphdem_param_set_vector(s, "constant/domain/max", hi));
-  SPHDEM_CHECK(s, sphdem_param_set_word(s, "constant/domain/periodic", "(x y)"));
-  SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/transportProperties/soundSpeed", c.cs));
-  SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/transportProperties/rho", c.rho0));
-  SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/transportProperties/nu", c.nu));
-  SPHDEM_CHECK(s, sphdem_param_set_word(s, "constant/physicsProperties/effects",
-                                        "(fluid viscosity gravity walls grains coupling drag twoWay)"));
   SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/grainProperties/rho", 2500.0));
   SPHDEM_CHECK(s, sphdem_param_set_int(s, "system/sphSchemes/parallel/sortInterval", 1000));
   SPHDEM_CHECK(s, sphdem_param_set_real(s, "system/sphSchemes/parallel/neighbourSkin", skin));
