@@ -41,9 +41,14 @@ class SplitShares {
   void record(int part, double seconds) {
     if (part >= 0 && part < kCap) sec_[part] = seconds;
   }
+  // equal shares only (no learning: threadShares equal)
+  void set_fixed(bool f) {
+    fixed_ = f;
+    if (f) parts_ = 0;
+  }
   // once after the loop, from the times recorded
   void update(int parts) {
-    if (parts < 2 || parts > kCap) return;
+    if (fixed_ || parts < 2 || parts > kCap) return;
     if (parts != parts_) {
       parts_ = parts;
       for (int t = 0; t < parts; ++t) share_[t] = 1.0 / parts;
@@ -78,6 +83,7 @@ class SplitShares {
  private:
   static constexpr int kCap = kMaxTeam;
   int parts_ = 0;
+  bool fixed_ = false;
   double share_[kCap] = {}, cum_[kCap] = {}, sec_[kCap] = {};
 };
 inline double wall_seconds() {

@@ -311,6 +311,10 @@ std::vector<ParamSpec> build_specs() {
                 "keep the last good state in memory so that a blow-up can write it"));
   v.push_back(I("system/sphSchemes/parallel/threads", "0", 0, 4096, "core",
                 "OpenMP threads for this solver (0: the OpenMP default)"));
+  v.push_back(W("system/sphSchemes/parallel/threadShares", "measured", {"measured", "equal"}, "core",
+                "how the pair loops split their particles between threads: in shares learned from each "
+                "thread's time in the loop before (a slower or busier core gets less), or in equal shares "
+                "of the estimated work (results are the same either way)"));
   v.push_back(R("system/sphSchemes/parallel/contactSkin", D0, "-", "0.1", 0, 10, "contacts",
                 "the grains' contact list holds the pairs closer than r_i + r_j + contactSkin d_max and is "
                 "rebuilt once a grain has moved by half that skin (0: searched every step)"));

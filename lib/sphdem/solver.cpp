@@ -316,6 +316,7 @@ void Solver::resolve_model() {
   m.dt_collapse = p.real("system/sphSchemes/guard/dtCollapse");
   m.backup = p.boolean("system/sphSchemes/guard/backup");
   m.threads = static_cast<int>(p.integer("system/sphSchemes/parallel/threads"));
+  m.learned_shares = p.word("system/sphSchemes/parallel/threadShares") == "measured";
   m.sort_interval = static_cast<int>(p.integer("system/sphSchemes/parallel/sortInterval"));
   m.contact_skin = p.real("system/sphSchemes/parallel/contactSkin");
   // (with coupling too: the grains' queries of the fluid's grid visit larger cells with the skin,
@@ -465,6 +466,9 @@ void Solver::check_constant_h(double h, const std::string& who) const {
 
 void Solver::build_stages() {
   stages_.clear();
+  for (SplitShares* sh : {&balance_.continuity, &balance_.momentum, &balance_.wall_velocity, &balance_.wall_pressure,
+                          &balance_.contacts})
+    sh->set_fixed(!mdl_.learned_shares);
   if (eff_.fluid && !mdl_.h_const) stages_.push_back({"fluid.smoothingLength", &Solver::stage_fluid_h});
   if (eff_.grains) stages_.push_back({"grains.pack", &Solver::stage_grain_pack});
   if (eff_.coupling) stages_.push_back({"coupling.porosity", &Solver::stage_fluid_porosity});

@@ -89,6 +89,7 @@ struct Model {
   double rho_ratio_min = 0.7, rho_ratio_max = 1.4, dt_collapse = 1e-3;
   bool backup = true;
   int threads = 0, sort_interval = 20;
+  bool learned_shares = true;  // system/sphSchemes/parallel/threadShares measured
   double fluid_skin = 0.05;                       // neighbourSkin: a fraction of the support 2 h_max
   double contact_skin = 0.1;                      // contact list skin, a fraction of the largest diameter
   bool remove_lost = false;

@@ -20,7 +20,7 @@
 // LIGGGHTS's evolve their density by continuity ("dynamic boundary"). Same particles, different
 // wall model.
 //
-// Usage: bench_dambreak dx=0.02 steps=50 threads=1 mode=match warmup=3 [backup=0] [skin=S] [setup_only=1]
+// Usage: bench_dambreak dx=0.02 steps=50 threads=1 mode=match warmup=3 [backup=0] [skin=S] [shares=equal] [setup_only=1]
 // (backup=0: without the blow-up guard's per-step copy of the state, system/sphSchemes/guard/backup)
 // Prints one "RESULT key=value ..." line (fluid particle-steps/s over the measured steps, after
 // `warmup` steps; neighbour evaluations/s = meanNeighbours x fluid x steps / s; VmHWM).
@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
   const bool setup_only = a.integer("setup_only", 0) != 0;
   const bool backup = a.integer("backup", 1) != 0;  // the guard's per-step copy of the state
   const double skin = a.real("skin", -1.0);  // system/sphSchemes/parallel/neighbourSkin (< 0: the default)
+  const std::string shares = a.str("shares", "measured");  // system/sphSchemes/parallel/threadShares
   a.check_unused();
   if (mode != "match" && mode != "default") {
     std::fprintf(stderr, "mode must be match or default\n");
@@ -93,6 +94,7 @@ int main(int argc, char** argv) {
   SPHDEM_CHECK(s, sphdem_param_set_int(s, "system/sphSchemes/parallel/threads", threads));
   SPHDEM_CHECK(s, sphdem_param_set_bool(s, "system/sphSchemes/guard/backup", backup ? 1 : 0));
   if (skin >= 0) SPHDEM_CHECK(s, sphdem_param_set_real(s, "system/sphSchemes/parallel/neighbourSkin", skin));
+  SPHDEM_CHECK(s, sphdem_param_set_word(s, "system/sphSchemes/parallel/threadShares", shares.c_str()));
   double dt_fixed = 0;
   if (mode == "match") {
     SPHDEM_CHECK(s, sphdem_param_set_word(s, "constant/physicsProperties/effects", "(fluid artificialViscosity gravity walls)"));

@@ -29,10 +29,11 @@ static void skew_all(Solver& s) {
     skew(*sh);
 }
 
-static std::vector<double> run(int threads, bool skewed = false) {
+static std::vector<double> run(int threads, bool skewed = false, const char* shares = "measured") {
   Solver s;
   testscene::periodic_fluid(s, 12, 0.3, 11);
   s.params().set_integer("system/sphSchemes/parallel/threads", threads);
+  s.params().set_word("system/sphSchemes/parallel/threadShares", shares);
   s.params().set_integer("system/sphSchemes/parallel/sortInterval", 7);
   s.initialize();
   if (skewed) skew_all(s);
@@ -49,11 +50,13 @@ static std::vector<double> run(int threads, bool skewed = false) {
 }
 
 static void test_one_vs_two_threads(void**) {
-  const auto a = run(1), b = run(2), c = run(2, true);
+  const auto a = run(1), b = run(2), c = run(2, true), e = run(2, false, "equal");
   assert_int_equal(a.size(), b.size());
   assert_memory_equal(a.data(), b.data(), a.size() * sizeof(double));
   assert_int_equal(a.size(), c.size());  // (the splits of 1 : 9 at first, then learned)
   assert_memory_equal(a.data(), c.data(), a.size() * sizeof(double));
+  assert_int_equal(a.size(), e.size());  // (equal shares, never learned)
+  assert_memory_equal(a.data(), e.data(), a.size() * sizeof(double));
 }
 
 // 16 x 16 x 12 grains (3072: above the size from which the light loops run on every thread),
