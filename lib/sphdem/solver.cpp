@@ -844,37 +844,16 @@ void Solver::wrap_periodic() {
   const bool per[3] = {box_.periodic[0], box_.periodic[1], box_.periodic[2]};
   const double lo[3] = {box_.lo[0], box_.lo[1], box_.lo[2]}, hi[3] = {box_.hi[0], box_.hi[1], box_.hi[2]};
   const double len[3] = {L[0], L[1], L[2]};
-  auto wrap = [&](std::vector<Vec3>& xs) {
+  // Wraps xs into the box. U (or null): per particle, the shift code (FluidPacked::shift_code) of
+  // the box lengths it has been wrapped by since the fluid's build, updated. Returns 1 if any
+  // particle moved, | 2 if a code would leave -1 ... 1 on an axis (crossed twice the same way).
+  auto wrap = [&](std::vector<Vec3>& xs, std::uint8_t* __restrict U) {
     const std::int64_t n = static_cast<std::int64_t>(xs.size());
     double* __restrict X = vec_data(xs);
-    int moved = 0;
-#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt)) reduction(| : moved)
+    int flags = 0;
+#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt)) reduction(| : flags)
     for (std::int64_t i = 0; i < n; ++i) {
-      for (int ax = 0; ax < 3; ++ax) {
-        if (!per[ax]) continue;
-        double& x = X[3 * i + ax];
-        while (x < lo[ax]) { x += len[ax]; moved = 1; }
-        while (x >= hi[ax]) { x -= len[ax]; moved = 1; }
-      }
-    }
-    return moved != 0;
-  };
-  // The fluid's neighbour structure, if it may be reused, keeps each particle's slots where they
-  // were (their positions continue across the face: FluidPacked::unwrap); any other state of it
-  // (stale, no skin, a particle that crossed twice the same way) is rebuilt at the next step.
-  FluidPacked& p = fp_;
-  const bool track = p.skin > 0 && p.built_gen == fluid_gen_ && p.owned_slot.size() == fl_.size() &&
-                     p.unwrap.size() == fl_.size();
-  if (!track) {
-    if (wrap(fl_.x)) ++fluid_gen_;  // (the fluid pack's images follow their sources)
-  } else {
-    const std::int64_t n = static_cast<std::int64_t>(fl_.size());
-    double* __restrict X = vec_data(fl_.x);
-    std::uint8_t* __restrict U = p.unwrap.data();
-    int moved = 0, lost = 0;
-#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt)) reduction(| : moved, lost)
-    for (std::int64_t i = 0; i < n; ++i) {
-      int u[3] = {U[i] % 3 - 1, (U[i] / 3) % 3 - 1, U[i] / 9 - 1};
+      int u[3] = {0, 0, 0};
       bool mv = false;
       for (int ax = 0; ax < 3; ++ax) {
         if (!per[ax]) continue;
@@ -883,14 +862,28 @@ void Solver::wrap_periodic() {
         while (x >= hi[ax]) { x -= len[ax]; ++u[ax]; mv = true; }
       }
       if (!mv) continue;
-      moved = 1;
-      if (u[0] < -1 || u[0] > 1 || u[1] < -1 || u[1] > 1 || u[2] < -1 || u[2] > 1) lost = 1;
-      else U[i] = static_cast<std::uint8_t>((u[0] + 1) + 3 * (u[1] + 1) + 9 * (u[2] + 1));
+      flags |= 1;
+      if (!U) continue;
+      bool in = true;
+      for (int ax = 0; ax < 3; ++ax) {
+        u[ax] += FluidPacked::shift_axis(U[i], ax);
+        in = in && u[ax] >= -1 && u[ax] <= 1;
+      }
+      if (in) U[i] = FluidPacked::shift_code(u[0], u[1], u[2]);
+      else flags |= 2;
     }
-    if (lost) ++fluid_gen_;
-    if (moved) p.wrapped = true;
-  }
-  wrap(gr_.x);
+    return flags;
+  };
+  // The fluid's neighbour structure, if it may be reused, keeps each particle's slots where they
+  // were (their positions continue across the face: FluidPacked::unwrap); any other state of it
+  // (stale, no skin, a particle that crossed twice the same way) is rebuilt at the next step.
+  FluidPacked& p = fp_;
+  const bool track = p.skin > 0 && p.built_gen == fluid_gen_ && p.owned_slot.size() == fl_.size() &&
+                     p.unwrap.size() == fl_.size();
+  const int f = wrap(fl_.x, track ? p.unwrap.data() : nullptr);
+  if (f & (track ? 2 : 1)) ++fluid_gen_;  // (untracked: the fluid pack's images follow their sources)
+  if (track && (f & 1)) p.wrapped = true;
+  wrap(gr_.x, nullptr);
 }
 
 namespace {

@@ -300,13 +300,16 @@ class Solver {
     bool has_fcut = true;  // fcut is held (coupling)
     std::int32_t cell_of_slot(std::int32_t s) const { return slot_cell[s]; }
     // the image shift of slot s: (sx + 1) + 3 (sy + 1) + 9 (sz + 1), sx, sy, sz in {-1, 0, 1}
-    static std::uint8_t shift_code(const PackSource& c) {
-      return static_cast<std::uint8_t>((c.shift[0] + 1) + 3 * (c.shift[1] + 1) + 9 * (c.shift[2] + 1));
+    static std::uint8_t shift_code(int sx, int sy, int sz) {
+      return static_cast<std::uint8_t>((sx + 1) + 3 * (sy + 1) + 9 * (sz + 1));
     }
+    static std::uint8_t shift_code(const PackSource& c) { return shift_code(c.shift[0], c.shift[1], c.shift[2]); }
+    // the shift on axis ax of code k
+    static int shift_axis(int k, int ax) { return ax == 0 ? k % 3 - 1 : ax == 1 ? (k / 3) % 3 - 1 : k / 9 - 1; }
     PackSource source(std::int32_t s) const {
       const int k = shift.empty() ? 13 : shift[s];  // (empty: no periodic images in the pack)
-      return {src[s], {static_cast<std::int8_t>(k % 3 - 1), static_cast<std::int8_t>((k / 3) % 3 - 1),
-                       static_cast<std::int8_t>(k / 9 - 1)}};
+      return {src[s], {static_cast<std::int8_t>(shift_axis(k, 0)), static_cast<std::int8_t>(shift_axis(k, 1)),
+                       static_cast<std::int8_t>(shift_axis(k, 2))}};
     }
     // frees the masks (before a build or a re-sort allocates its scratch in their room)
     void free_masks() {

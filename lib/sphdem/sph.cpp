@@ -99,12 +99,9 @@ void Solver::stage_fluid_pack() {
 #pragma omp parallel for schedule(static) num_threads(nt)
   for (std::int64_t s = 0; s < nci; ++s) {
     PackSource src = p.source(static_cast<std::int32_t>(s));
-    if (U && src.src >= 0 && U[src.src] != 13) {
-      const int u = U[src.src];
-      src.shift[0] = static_cast<std::int8_t>(src.shift[0] + u % 3 - 1);
-      src.shift[1] = static_cast<std::int8_t>(src.shift[1] + (u / 3) % 3 - 1);
-      src.shift[2] = static_cast<std::int8_t>(src.shift[2] + u / 9 - 1);
-    }
+    if (U && src.src >= 0 && U[src.src] != 13)
+      for (int ax = 0; ax < 3; ++ax)
+        src.shift[ax] = static_cast<std::int8_t>(src.shift[ax] + FluidPacked::shift_axis(U[src.src], ax));
     const Vec3 x = image_position(src.src >= 0 ? fl_.x[src.src] : wl_.x[-1 - src.src], src, L);
     p.x[s] = x[0];
     p.y[s] = x[1];
