@@ -50,6 +50,7 @@ void Solver::pack_grains(GrainPacked& g, double range, bool natural) {
   const std::size_t nc = g.cand.size();
   const Vec3 L = box_.length();
   auto pos_of = [&](std::size_t c) -> Vec3 { return image_position(gr_.x[g.cand[c].src], g.cand[c], L); };
+  clip_grid(g.grid);
   g.grid.build_with(nc, pos_of, range, g.order, 1, nt);
   auto rs = [nc](std::vector<double>& v) { v.resize(nc); };
   g.src.resize(nc);
@@ -243,7 +244,7 @@ void Solver::update_contact_pack(double dmax) {
   backup_springs_to_flat();
   // springs held by the old list: carried to the new one below (the grains keep their indices)
   const bool carry = springs_hot_;
-  // (the list's scratch, freed at the end of the build)
+  // (the list's scratch, kept between builds)
   std::vector<std::int32_t>& ostart = cl.old_start;
   std::vector<Index>& opid = cl.old_pid;
   std::vector<Vec3>& ospr = cl.old_spr;
@@ -365,8 +366,9 @@ void Solver::update_contact_pack(double dmax) {
     }
   }
   build_incoming();
-  release(cl.old_start); release(cl.old_pid); release(cl.old_spr); release(cl.old_son);
-  release(g.bk); release(g.br);
+  // (the scratch is kept: a bed in motion rebuilds every few dozen steps, and a build that
+  // allocated its scratch again took its pages' faults and zeroing each time, 3 ... 4 % of a 50k
+  // bed's step; the largest build's scratch is held at any rate at its peak)
   cl.valid = true;
 }
 
@@ -382,10 +384,10 @@ void Solver::build_incoming() {
   cl.in_start.assign(static_cast<std::size_t>(n) + 1, 0);
   for (std::size_t c = 0; c < ne; ++c) ++cl.in_start[g.src[cl.slot[c]] + 1];
   for (std::int64_t i = 0; i < n; ++i) cl.in_start[i + 1] += cl.in_start[i];
-  std::vector<std::int32_t>& pos = cl.where_o;  // (the list's scratch, freed below)
+  std::vector<std::int32_t>& pos = cl.where_o;  // (the list's scratch, kept)
   pos.assign(cl.in_start.begin(), cl.in_start.end() - 1);
   std::vector<std::pair<std::int64_t, std::int32_t>>& ent = cl.in_sort;
-  ent.resize(ne);
+  ent.resize(ne);  // (kept with the list's scratch, as pos)
   for (std::int64_t i = 0; i < n; ++i) {
     for (std::int32_t c = cl.start[i]; c < cl.start[i + 1]; ++c) {
       const std::int32_t s = cl.slot[c];
@@ -405,8 +407,6 @@ void Solver::build_incoming() {
     std::sort(ent.begin() + cl.in_start[i], ent.begin() + cl.in_start[i + 1]);
     for (std::int32_t q = cl.in_start[i]; q < cl.in_start[i + 1]; ++q) cl.in_pos[ent[q].second] = q;
   }
-  release(ent);
-  release(pos);
 }
 
 // The grains are being re-sorted (new index i = old index order[i]): the contact list, its
@@ -487,8 +487,6 @@ void Solver::remap_contact_list(const std::vector<std::int32_t>& order) {
   cl.start.swap(start);
   cl.slot.swap(slot);
   build_incoming();
-  release(inv); release(start); release(slot); release(xr); release(cl.old_pid);
-  release(cl.old_spr); release(cl.old_son); release(cl.r_v3b); release(cl.r_u8);
 }
 
 // The tangential springs have two homes: the contact list's entries (and one per grain and wall
@@ -551,6 +549,7 @@ void Solver::each_hot_spring(std::int64_t i, F&& f) const {
 }
 
 void Solver::springs_to_hist() {
+  springs_unpend();
   if (!springs_hot_ || hist_mirrored_) return;
   const std::int64_t n = static_cast<std::int64_t>(gr_.size());
   const int nt = resolve_threads(mdl_.threads);
@@ -600,10 +599,39 @@ void Solver::springs_flat(std::vector<std::int32_t>& st, std::vector<ContactHist
   }
 }
 
+// The step's backup took the list's spring arrays over (save_backup: the contact pass then reads the
+// springs there and writes the list's own): before anything else reads or moves the list's springs,
+// they are copied back (a rebuild or a re-sort in the step before its contact pass).
+void Solver::springs_unpend() {
+  if (!backup_.springs_pending) return;
+  ContactList& cl = cl_;
+  const std::int64_t ne = static_cast<std::int64_t>(backup_.spr.size()), npp = static_cast<std::int64_t>(backup_.pspr.size());
+  cl.spr.resize(backup_.spr.size());
+  cl.son.resize(backup_.son.size());
+  cl.pspr.resize(backup_.pspr.size());
+  cl.pon.resize(backup_.pon.size());
+  const int nt = resolve_threads(mdl_.threads);
+#pragma omp parallel num_threads(threads_for(ne + npp, nt))
+  {
+#pragma omp for schedule(static) nowait
+    for (std::int64_t c = 0; c < ne; ++c) {
+      cl.spr[c] = backup_.spr[c];
+      cl.son[c] = backup_.son[c];
+    }
+#pragma omp for schedule(static) nowait
+    for (std::int64_t e = 0; e < npp; ++e) {
+      cl.pspr[e] = backup_.pspr[e];
+      cl.pon[e] = backup_.pon[e];
+    }
+  }
+  backup_.springs_pending = false;
+}
+
 // The backup holds a copy of the list's spring arrays: write them in the flat per-grain form while
 // the list still has the structure they belong to (its keys name the partners, so this works also
 // after the grains' arrays were permuted).
 void Solver::backup_springs_to_flat() {
+  springs_unpend();
   if (!(backup_.valid && backup_.hot)) return;
   if (backup_.epoch != cl_.epoch) throw Error(Status::SPHDEM_ERR_INTERNAL, "backup: the contact list changed before its springs were saved");
   ContactList& cl = cl_;
@@ -967,14 +995,27 @@ void Solver::contacts_loop() {
   const std::size_t np = planes.size();
   // the springs live in the list's entries (and per grain and plane) while the list stands: no
   // search, no per-grain allocation (the history's other home, gr_.hist, is filled on demand)
-  Vec3 *__restrict SPR = nullptr, *__restrict PSPR = nullptr;
-  std::uint8_t *__restrict SON = nullptr, *__restrict PON = nullptr;
+  // (SPRI ... PONI: where the step's starting springs are read: the list's own arrays, or, where
+  // the step's backup took those arrays over (backup_.springs_pending), the backup's; either way
+  // each entry is read before it is written, so the pointers are not restrict: they may alias)
+  Vec3 *SPR = nullptr, *PSPR = nullptr;
+  std::uint8_t *SON = nullptr, *PON = nullptr;
+  const Vec3 *SPRI = nullptr, *PSPRI = nullptr;
+  const std::uint8_t *SONI = nullptr, *PONI = nullptr;
   if constexpr (Fric) {
     if (!springs_hot_) springs_from_hist();
     SPR = cl.spr.data();
     SON = cl.son.data();
     PSPR = cl.pspr.data();
     PON = cl.pon.data();
+    const bool bk = backup_.springs_pending;
+    if (bk && (backup_.spr.size() != cl.spr.size() || backup_.pspr.size() != cl.pspr.size()))
+      throw Error(Status::SPHDEM_ERR_INTERNAL, "contacts: the backup's springs do not match the contact list");
+    SPRI = bk ? backup_.spr.data() : SPR;
+    SONI = bk ? backup_.son.data() : SON;
+    PSPRI = bk ? backup_.pspr.data() : PSPR;
+    PONI = bk ? backup_.pon.data() : PON;
+    backup_.springs_pending = false;  // (all written below, into the list's arrays)
   }
   const GrainPacked::Slot* __restrict CS = g.cs.data();
   const std::int8_t* __restrict WR = cl.wrapped ? cl.wrap.data() : nullptr;
@@ -1037,7 +1078,8 @@ void Solver::contacts_loop() {
     // Returns the force on this grain; tqi, tqj: the torques on this grain and on the partner.
     // spring, on: the contact's tangential spring and whether it held one (friction only)
     auto contact = [&](const Vec3& nij, double delta, double ddot, double R, double mred, const Vec3& vmj,
-                       const Vec3& wj, double li, double lj, double Ij, Vec3* spring, std::uint8_t* on, Vec3& tqi,
+                       const Vec3& wj, double li, double lj, double Ij, const Vec3* spring_in,
+                       const std::uint8_t* on_in, Vec3* spring, std::uint8_t* on, Vec3& tqi,
                        Vec3& tqj) SPHDEM_ALWAYS_INLINE {
       double kt = 0, beta = 0;
       const double fn = law.normal(delta, ddot, R, mred, kt, beta);
@@ -1050,7 +1092,7 @@ void Solver::contacts_loop() {
       if constexpr (Fric) {
         const Vec3 vrel = (vmi - vmj) - (li * wi + lj * wj).cross(nij);
         const Vec3 vt = vrel - vrel.dot(nij) * nij;
-        Vec3 xs = *on ? *spring : Vec3::Zero();  // a new contact starts with a relaxed spring
+        Vec3 xs = *on_in ? *spring_in : Vec3::Zero();  // a new contact starts with a relaxed spring
         const Vec3 ft = tangential(xs, nij, vt, dt, kt_ratio * kt, sqrt_ratio * beta, mu, fn);
         *spring = xs;
         *on = 1;
@@ -1119,7 +1161,7 @@ void Solver::contacts_loop() {
       if constexpr (Rot) wj = Vec3(p.wx, p.wy, p.wz);
       Vec3 ti, tj;
       const Vec3 fc = contact(nij, delta, ddot, ri * rs / sum_r, mi * p.m / (mi + p.m), vmj, wj, ri - 0.5 * delta,
-                              rs - 0.5 * delta, p.I, SPR + c, SON + c, ti, tj);
+                              rs - 0.5 * delta, p.I, SPRI + c, SONI + c, SPR + c, SON + c, ti, tj);
       PF[RS * IP[c]] = fc;
       f += fc;
       if constexpr (Rot) {
@@ -1137,7 +1179,8 @@ void Solver::contacts_loop() {
         continue;
       }
       Vec3 ti, tj;
-      f += contact(pl.n, delta, -vi.dot(pl.n), ri, mi, Vec3::Zero(), Vec3::Zero(), dist, 0.0, 0.0, PSPR + e, PON + e,
+      f += contact(pl.n, delta, -vi.dot(pl.n), ri, mi, Vec3::Zero(), Vec3::Zero(), dist, 0.0, 0.0, PSPRI + e, PONI + e,
+                   PSPR + e, PON + e,
                    ti, tj);
       if constexpr (Rot) tq += ti;
     }
@@ -1164,7 +1207,7 @@ void Solver::contacts_loop() {
         grain(i++, nullptr, 0);
         continue;
       }
-      contact_entries_avx512<LawV, Fric>(slots, cl.own.data(), cl.slot.data(), SPR, SON, cb, CST[ie], lawv, dt,
+      contact_entries_avx512<LawV, Fric>(slots, cl.own.data(), cl.slot.data(), SPRI, SONI, cb, CST[ie], lawv, dt,
                                          kt_ratio, sqrt_ratio, mu, scr, om, nei, IP, PF, WR,
                                          crossed_rij);
       for (; i < ie; ++i) grain(i, &scr, cb);

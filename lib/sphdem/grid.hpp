@@ -10,6 +10,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "error.hpp"
@@ -54,9 +55,9 @@ class CellGrid {
   void build_with(std::size_t n, PosAt&& pos_at, double range, big_vector<std::int32_t>& order, int reach = 1, int nt = 1);
   // Cell coordinates of a point, clamped to [-1, n] (outside cells are empty).
   inline void coords(const Vec3& p, int& i, int& j, int& k) const {
-    i = clampc(static_cast<int>(std::floor((p[0] - origin[0]) * inv_cell)), nx);
-    j = clampc(static_cast<int>(std::floor((p[1] - origin[1]) * inv_cell)), ny);
-    k = clampc(static_cast<int>(std::floor((p[2] - origin[2]) * inv_cell)), nz);
+    i = clampc(std::floor((p[0] - origin[0]) * inv_cell), nx);
+    j = clampc(std::floor((p[1] - origin[1]) * inv_cell), ny);
+    k = clampc(std::floor((p[2] - origin[2]) * inv_cell), nz);
   }
   // Call f(begin, end) for each contiguous range of packed slots in the cells within 'reach'
   // cells of p's cell (reach 1: 27 cells, 9 ranges; reach 2 with half-size cells: 125 cells,
@@ -91,6 +92,13 @@ class CellGrid {
     }
   }
   int reach = 1;
+  // The grid spans the points' bounding box within [clip_lo, clip_hi] (the owner sets it: the
+  // domain with a margin); points outside it fall into the boundary cells, where they still find
+  // each other (the clamp keeps cells within reach within reach) and the rest find them by the
+  // exact distance. A particle thrown far out by a blow-up then costs no grid of its extent: the
+  // guard names it at the end of the step.
+  Vec3 clip_lo = Vec3::Constant(-std::numeric_limits<double>::infinity());
+  Vec3 clip_hi = Vec3::Constant(std::numeric_limits<double>::infinity());
   Vec3 origin = Vec3::Zero();
   double cell = 1.0, inv_cell = 1.0;
   int nx = 0, ny = 0, nz = 0;
@@ -100,7 +108,9 @@ class CellGrid {
   big_vector<std::int32_t> cell_of, fill_;
 
  private:
-  static inline int clampc(int c, int n) { return c < -1 ? -1 : (c > n ? n : c); }
+  // (clamped as a double: a point far outside, beyond an int's range of cells, is then on its own
+  // side of the grid instead of the integer conversion's undefined result)
+  static inline int clampc(double c, int n) { return static_cast<int>(c < -1.0 ? -1.0 : (c > n ? static_cast<double>(n) : c)); }
 };
 
 template <class PosAt>
@@ -131,26 +141,34 @@ void CellGrid::build_with(std::size_t n, PosAt&& pos_at, double range, big_vecto
     throw Error(Status::SPHDEM_ERR_INTERNAL, "cell grid: invalid cell size");
   if (nonfinite || !lo.allFinite() || !hi.allFinite())
     throw NumericError("a particle position is not finite (NaN or inf) while building the cell grid");
+  lo = lo.cwiseMax(clip_lo).cwiseMin(clip_hi);
+  hi = hi.cwiseMin(clip_hi).cwiseMax(lo);
   cell = cell_size;
   inv_cell = 1.0 / cell;
   origin = lo;
-  auto dim = [&](int ax) {
-    const double cells = std::floor((hi[ax] - lo[ax]) * inv_cell) + 1.0;
-    return static_cast<int>(std::max(1.0, cells));
+  auto dim = [&](int ax) {  // (as a double: an extent of any size)
+    return std::max(1.0, std::floor((hi[ax] - lo[ax]) * inv_cell) + 1.0);
   };
-  nx = dim(0);
-  ny = dim(1);
-  nz = dim(2);
-  const double total = static_cast<double>(nx) * ny * nz;
-  if (total > 4.0 * static_cast<double>(n) + 1e6) {
-    // Sparse scenes (a few far-apart particles): coarsen so the grid stays small.
-    const double f = std::cbrt(total / (4.0 * static_cast<double>(n) + 1e6)) * 1.01;
+  double cx = dim(0), cy = dim(1), cz = dim(2);
+  const double cap = 4.0 * static_cast<double>(n) + 1e6;
+  if (cx * cy * cz > cap) {
+    // Sparse scenes (a few far-apart particles): coarsen so the grid stays small (an extent whose
+    // product of cells overflows: by the logarithms)
+    const double total = cx * cy * cz;
+    const double f = std::isfinite(total) ? std::cbrt(total / cap) * 1.01
+                                          : std::exp((std::log(cx) + std::log(cy) + std::log(cz) - std::log(cap)) / 3.0) * 1.01;
     cell *= f;
     inv_cell = 1.0 / cell;
-    nx = dim(0);
-    ny = dim(1);
-    nz = dim(2);
+    cx = dim(0), cy = dim(1), cz = dim(2);
+    while (cx * cy * cz > cap) {  // (rounding at the extremes)
+      cell *= 1.25;
+      inv_cell = 1.0 / cell;
+      cx = dim(0), cy = dim(1), cz = dim(2);
+    }
   }
+  nx = static_cast<int>(cx);
+  ny = static_cast<int>(cy);
+  nz = static_cast<int>(cz);
   const std::int64_t nc = static_cast<std::int64_t>(nx) * ny * nz;
   start.assign(nc + 1, 0);
   cell_of.resize(n);

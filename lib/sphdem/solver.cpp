@@ -690,18 +690,22 @@ double Solver::step_once(double dt) {
   if (dt_first_ == 0) dt_first_ = dt;
   const int nt = resolve_threads(mdl_.threads);
   try {
+    const bool grains_move = eff_.grains && t_ >= mdl_.release_time;
+    const bool sub = grains_move && eff_.contacts && mdl_.substeps > 1;
+    const bool kick_grains = grains_move && !sub;
+    // (the kick into the backup's arrays: where the force evaluation rewrites every grain's
+    // contact force and, with rotation, angular acceleration and torque, so that the arrays
+    // swapped out after the kick need no copy)
+    const bool grain_kick = mdl_.backup && kick_grains && eff_.contacts && gr_.size() > 0;
     if (mdl_.backup) {
       ScopedTimer tb(prof_["backup"]);
-      save_backup();
+      save_backup(grain_kick);
     }
     const double half = 0.5 * dt;
     auto tm = std::make_unique<ScopedTimer>(prof_["integrate"]);
     const std::int64_t nf = static_cast<std::int64_t>(fl_.size());
-    const bool grains_move = eff_.grains && t_ >= mdl_.release_time;
     const std::int64_t ng = static_cast<std::int64_t>(gr_.size());
     const bool rot = eff_.rotation();
-    const bool sub = grains_move && eff_.contacts && mdl_.substeps > 1;
-    const bool kick_grains = grains_move && !sub;
     // (one parallel region for both sets: each region's fork and join is a cost of its own). The
     // loops run over raw component arrays: through the vectors, every element reloaded the
     // vectors' data pointers from the solver (the stores might alias them) and the loops stayed
@@ -715,6 +719,11 @@ double Solver::step_once(double dt) {
     const double* __restrict ga = vec_data(gr_.a);
     double* __restrict gw = rot ? vec_data(gr_.w) : nullptr;
     const double* __restrict gal = rot ? vec_data(gr_.alpha) : nullptr;
+    // where the kick writes the grains' new x, v, w: in place, or into the backup's arrays (then
+    // swapped in, the old ones left as the backup)
+    double* __restrict gvo = grain_kick ? vec_data(backup_.gr.v) : gv;
+    double* __restrict gxo = grain_kick ? vec_data(backup_.gr.x) : gx;
+    double* __restrict gwo = grain_kick && rot ? vec_data(backup_.gr.w) : gw;
 #pragma omp parallel num_threads(threads_for(nf + (kick_grains ? ng : 0), nt)) reduction(max : vmax2)
     {
 #pragma omp for schedule(static) nowait
@@ -733,14 +742,30 @@ double Solver::step_once(double dt) {
 #pragma omp for simd schedule(static) nowait
         for (std::int64_t k = 0; k < 3 * ng; ++k) {
           const double v = gv[k] + half * ga[k];
-          gv[k] = v;
-          gx[k] += dt * v;
+          gvo[k] = v;
+          gxo[k] = gx[k] + dt * v;
         }
         if (rot) {
 #pragma omp for simd schedule(static) nowait
-          for (std::int64_t k = 0; k < 3 * ng; ++k) gw[k] += half * gal[k];
+          for (std::int64_t k = 0; k < 3 * ng; ++k) gwo[k] = gw[k] + half * gal[k];
         }
       }
+    }
+    if (grain_kick) {
+      GrainSet& b = backup_.gr;
+      gr_.x.swap(b.x); gr_.v.swap(b.v); gr_.f_contact.swap(b.f_contact);
+      if (rot) {
+        gr_.w.swap(b.w); gr_.alpha.swap(b.alpha); gr_.torque.swap(b.torque);
+      }
+      if (backup_.springs_pending) {
+        // the list's springs as they are become the backup's: the step's contact pass reads them
+        // there and writes the list's arrays (sized here, their contents left)
+        ContactList& cl = cl_;
+        cl.spr.swap(backup_.spr); cl.pspr.swap(backup_.pspr); cl.son.swap(backup_.son); cl.pon.swap(backup_.pon);
+        cl.spr.resize(backup_.spr.size()); cl.pspr.resize(backup_.pspr.size());
+        cl.son.resize(backup_.son.size()); cl.pon.resize(backup_.pon.size());
+      }
+      backup_.valid = true;
     }
     if (!grains_move) {
       for (std::int64_t i = 0; i < ng; ++i) gr_.v[i].setZero();
@@ -847,22 +872,41 @@ void Solver::wrap_periodic() {
   // Wraps xs into the box. U (or null): per particle, the shift code (FluidPacked::shift_code) of
   // the box lengths it has been wrapped by since the fluid's build, updated. Returns 1 if any
   // particle moved, | 2 if a code would leave -1 ... 1 on an axis (crossed twice the same way).
+  // A particle more than a few box lengths out is moved back by the whole number of lengths at
+  // once (a host's position far out; the old loop, a length at a time, never ended for one thrown
+  // out by a blow-up, where x - L == x); one that cannot be placed in the box so (its position
+  // beyond the precision of a box length) is the step's failure: 'far', the lowest such index.
+  std::int64_t far = std::numeric_limits<std::int64_t>::max();
   auto wrap = [&](std::vector<Vec3>& xs, std::uint8_t* __restrict U) {
     const std::int64_t n = static_cast<std::int64_t>(xs.size());
     double* __restrict X = vec_data(xs);
     int flags = 0;
-#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt)) reduction(| : flags)
+    std::int64_t bad = std::numeric_limits<std::int64_t>::max();
+#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt)) reduction(| : flags) reduction(min : bad)
     for (std::int64_t i = 0; i < n; ++i) {
       int u[3] = {0, 0, 0};
-      bool mv = false;
+      bool mv = false, jump = false;
       for (int ax = 0; ax < 3; ++ax) {
         if (!per[ax]) continue;
         double& x = X[3 * i + ax];
+        if (x < lo[ax] - 4.0 * len[ax] || x >= hi[ax] + 4.0 * len[ax]) {
+          x -= std::floor((x - lo[ax]) / len[ax]) * len[ax];
+          jump = mv = true;
+          int k = 0;
+          while (x < lo[ax] && k++ < 2) x += len[ax];
+          while (x >= hi[ax] && k++ < 4) x -= len[ax];
+          if (!(x >= lo[ax] && x < hi[ax])) bad = std::min(bad, i);
+          continue;
+        }
         while (x < lo[ax]) { x += len[ax]; --u[ax]; mv = true; }
         while (x >= hi[ax]) { x -= len[ax]; ++u[ax]; mv = true; }
       }
       if (!mv) continue;
       flags |= 1;
+      if (jump) {
+        flags |= 2;  // (no shift code for it: the fluid's structure is rebuilt)
+        continue;
+      }
       if (!U) continue;
       bool in = true;
       for (int ax = 0; ax < 3; ++ax) {
@@ -872,6 +916,7 @@ void Solver::wrap_periodic() {
       if (in) U[i] = FluidPacked::shift_code(u[0], u[1], u[2]);
       else flags |= 2;
     }
+    far = bad;
     return flags;
   };
   // The fluid's neighbour structure, if it may be reused, keeps each particle's slots where they
@@ -883,7 +928,15 @@ void Solver::wrap_periodic() {
   const int f = wrap(fl_.x, track ? p.unwrap.data() : nullptr);
   if (f & (track ? 2 : 1)) ++fluid_gen_;  // (untracked: the fluid pack's images follow their sources)
   if (track && (f & 1)) p.wrapped = true;
+  auto thrown = [&](const char* what, Index id, const Vec3& x, const Vec3& v) {
+    std::ostringstream o;
+    o << "t = " << t_ << ", step " << nstep_ << ": " << what << " id " << id << " was moved to (" << x.transpose()
+      << "), too far beyond the periodic box to be wrapped into it, with velocity (" << v.transpose() << ") m/s";
+    throw NumericError(o.str());
+  };
+  if (far < static_cast<std::int64_t>(fl_.size())) thrown("fluid particle", fl_.id[far], fl_.x[far], fl_.v[far]);
   wrap(gr_.x, nullptr);
+  if (far < static_cast<std::int64_t>(gr_.size())) thrown("grain", gr_.id[far], gr_.x[far], gr_.v[far]);
 }
 
 namespace {
@@ -998,6 +1051,7 @@ void Solver::sort_particles() {
     // allocated in their room and freed after the permutation.
     FluidPacked& p = fp_;
     p.free_masks();  // (the next pack builds them anew; the grid's scratch takes their room)
+    clip_grid(p.grid);
     p.grid.build(fl_.x, 2 * hmax, p.order, 1, resolve_threads(mdl_.threads));
     const big_vector<std::int32_t>& order = p.order;
     // (the mask offsets are rebuilt by the next pack, which invalidates the masks: 64-bit scratch)
@@ -1173,7 +1227,7 @@ void Solver::complete_backup(bool fluid_ids) {
   c.run();
 }
 
-void Solver::save_backup() {
+void Solver::save_backup(bool grain_kick) {
   const int nt = resolve_threads(mdl_.threads);
   backup_.t = t_;
   backup_.nstep = nstep_;
@@ -1198,9 +1252,22 @@ void Solver::save_backup() {
   }
   c.add(b.eps, fl_.eps);
   GrainSet& g = backup_.gr;
-  c.add(g.x, gr_.x); c.add(g.v, gr_.v); c.add(g.a, gr_.a);
-  c.add(g.f_contact, gr_.f_contact);
-  c.add(g.w, gr_.w); c.add(g.alpha, gr_.alpha); c.add(g.torque, gr_.torque);
+  const bool rot = eff_.rotation();
+  backup_.grain_kick = grain_kick;
+  if (grain_kick) {
+    // (written by the kick or the force evaluation; their sizes only, which change only where the
+    // grains do; not a: the slot fill reads the old one for the mid-step velocity)
+    c.add(g.a, gr_.a);
+    for (auto* w : {&g.x, &g.v, &g.f_contact}) w->resize(gr_.size());
+    if (rot) for (auto* w : {&g.w, &g.alpha, &g.torque}) w->resize(gr_.size());
+    else {
+      c.add(g.w, gr_.w); c.add(g.alpha, gr_.alpha); c.add(g.torque, gr_.torque);
+    }
+  } else {
+    c.add(g.x, gr_.x); c.add(g.v, gr_.v); c.add(g.a, gr_.a);
+    c.add(g.f_contact, gr_.f_contact);
+    c.add(g.w, gr_.w); c.add(g.alpha, gr_.alpha); c.add(g.torque, gr_.torque);
+  }
   if (backup_.coupling) backup_coupling_fields(c);
   if (!backup_.partial) backup_constant_fields(c);
   // the springs, flat: copying one vector per grain was a tenth of a settled bed's step
@@ -1212,8 +1279,12 @@ void Solver::save_backup() {
   } else if (springs_hot_) {
     // the springs where they are: a copy of the list's arrays (turned into the flat form only if
     // the list changes before the step ends)
-    c.add(backup_.spr, cl_.spr); c.add(backup_.pspr, cl_.pspr);
-    c.add(backup_.son, cl_.son); c.add(backup_.pon, cl_.pon);
+    if (grain_kick && eff_.friction) {
+      backup_.springs_pending = true;  // (taken over with the grains' arrays, after the kick)
+    } else {
+      c.add(backup_.spr, cl_.spr); c.add(backup_.pspr, cl_.pspr);
+      c.add(backup_.son, cl_.son); c.add(backup_.pon, cl_.pon);
+    }
     backup_.hot = true;
     backup_.epoch = cl_.epoch;
   } else {
@@ -1221,7 +1292,7 @@ void Solver::save_backup() {
   }
   c.run();
   static_assert(sizeof(GrainSet) == 24 * sizeof(std::vector<double>), "save_backup: copy every GrainSet field");
-  backup_.valid = true;
+  backup_.valid = !grain_kick;  // (else once the kick has swapped the grains' arrays)
 }
 
 void Solver::restore_backup() {
@@ -1258,7 +1329,10 @@ void Solver::restore_backup() {
   backup_.fl_sorted = false;
   if (backup_.hot) {
     // the list still has the structure of the backup's springs: put them back and write them
-    // out per grain (gr_ is still the failed step's, in the same order)
+    // out per grain (gr_ is still the failed step's, in the same order); where the step's contact
+    // pass had not run yet (springs_pending), the list's arrays held nothing and the backup's are
+    // the springs as they were: the same
+    backup_.springs_pending = false;
     cl_.spr.swap(backup_.spr); cl_.son.swap(backup_.son); cl_.pspr.swap(backup_.pspr); cl_.pon.swap(backup_.pon);
     springs_hot_ = true;
     springs_flat(backup_.hist_start, backup_.hist_flat);

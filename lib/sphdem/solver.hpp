@@ -200,7 +200,17 @@ class Solver {
   void set_constant_h();
   double hfac_of(double mass) const;
   void check_constant_h(double h, const std::string& who) const;
-  void save_backup();
+  // grain_kick: the step's kick writes the grains' new positions and velocities (and angular
+  // velocities) into the backup's arrays and swaps them in (the old ones are then the backup: no
+  // copy), and their contact forces (angular accelerations, torques), which the step's force
+  // evaluation rewrites for every grain, are swapped out after the kick (see step_once)
+  void save_backup(bool grain_kick);
+  // a grid spans at most the domain and a box length beyond each face (CellGrid::clip_lo)
+  void clip_grid(CellGrid& g) const {
+    const Vec3 L = box_.length();
+    g.clip_lo = box_.lo - L;
+    g.clip_hi = box_.hi + L;
+  }
   void restore_backup();
   void sort_particles();
   void wrap_periodic();
@@ -408,9 +418,9 @@ class Solver {
     std::vector<std::int32_t> img_at, img_slot;
     int img_team = 0;
     std::uint64_t img_epoch = ~std::uint64_t{0};
-    // scratch of a build (the old list's rows, partner ids and springs, carried over; freed after
-    // it), of the other side (where_o: the fill cursors, freed after it) and of a re-sort (where_t:
-    // the inverse permutation; kept, with the r_* arrays, between re-sorts)
+    // scratch of a build (the old list's rows, partner ids and springs, carried over), of the
+    // other side (where_o: the fill cursors; in_sort) and of a re-sort (where_t: the inverse
+    // permutation; the r_* arrays), kept between them: no allocation once they have grown
     std::vector<std::int32_t> old_start, where_t, where_o;
     std::vector<Index> old_pid;
     std::vector<Vec3> old_spr;
@@ -444,6 +454,7 @@ class Solver {
   void springs_flat(std::vector<std::int32_t>& st, std::vector<ContactHistory>& flat) const;
   template <class F> void each_hot_spring(std::int64_t i, F&& f) const;
   void backup_springs_to_flat();  // before the list's entries change meaning mid-step
+  void springs_unpend();  // the list's springs back from the backup (Backup::springs_pending)
   void backup_constant_fields(CopyBatch& c);
   void backup_coupling_fields(CopyBatch& c);
   void complete_backup(bool fluid_ids);  // before a re-sort or a removal changes what a partial backup left out
@@ -467,6 +478,13 @@ class Solver {
     bool fl_ids = false, fl_ids_sorted = false, fl_sorted = false;
     std::vector<std::int32_t> fl_order;
     bool coupling = false;  // the grains' coupling fields were copied
+    // the grains' x, v (w) are written by the step's kick into gr (and swapped), their f_contact
+    // (alpha, torque) swapped after it: the backup is valid only from then on
+    bool grain_kick = false;
+    // with grain_kick and the springs in the list: its spring arrays were swapped into spr ... pon
+    // (no copy) and the list's hold nothing until the step's contact pass reads these and writes
+    // the list's (or springs_unpend() copies them back first)
+    bool springs_pending = false;
     std::vector<Vec3> spr, pspr;
     std::vector<std::uint8_t> son, pon;
     bool valid = false;

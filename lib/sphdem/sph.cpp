@@ -213,6 +213,7 @@ void Solver::build_fluid_pack() {
     const PackSource& s = p.cand[c];
     return image_position(s.src >= 0 ? fl_.x[s.src] : wl_.x[-1 - s.src], s, L);
   };
+  clip_grid(p.grid);
   p.grid.build_with(nc0, pos_of, range, p.order, 2, nt);
   // Walls with no fluid slot in the cells within reach have nothing to extrapolate from and are
   // within no fluid particle's reach (the same cells, seen from the fluid): they leave the pack

@@ -315,8 +315,17 @@ static void test_restart_with_friction(void**) {
 // resistance fail. The springs live in the contact list's entries and the backup copies those
 // arrays; three failing steps: one that keeps the list as it is, one that re-sorts the grains
 // (the list's entries follow them) and one that rebuilds the list (a grain moved by the host by
-// more than the skin), so that each way the backup's springs come back is checked.
-static void guard_case(int presteps, bool move_grain) {
+// more than the skin), so that each way the backup's springs come back is checked. Two more throw
+// a grain out with a host velocity of 1e308 m/s: along the periodic x, where the step fails before
+// its contact pass (its position, 1e303 m, cannot be wrapped into the box: the backup then holds
+// the grains' arrays and springs that the step took over, and the list's own arrays nothing yet),
+// and along z, out of the domain, where the packing copes (its grid stops a box length beyond the
+// domain) and the guard names the grain at the end of the step (the library before these checks
+// hung in the first case and threw std::length_error from the grid in the second). The forces of
+// the last good state (the acceleration, contact force, torque and angular acceleration, which the
+// step's kick and force evaluation swap out of the grains' arrays) come back with it.
+static void guard_case(int presteps, bool move_grain, int overflow_axis = -1) {
+  const bool overflow_velocity = overflow_axis >= 0;
   Solver a;
   friction_pile_setup(a);
   const std::size_t n = add_friction_pile(a, 7, 3);
@@ -337,39 +346,64 @@ static void guard_case(int presteps, bool move_grain) {
   std::size_t springs = 0;
   for (const auto& h : before.hist) springs += h.size();
   assert_true(springs > n);
-  std::vector<double> fext(3 * n, 0.0);
-  fext[3 * (n / 2) + 2] = 1e308;  // finite (the host may not set a non-finite force); f/m overflows
-  a.field_set(Phase::Grain, "externalForce", fext.data());
+  if (overflow_velocity) {
+    std::vector<double> v(3 * n);
+    for (std::size_t j = 0; j < n; ++j)
+      for (int c = 0; c < 3; ++c) v[3 * j + c] = before.v[j][c];
+    v[3 * (n / 2) + overflow_axis] = 1e308;
+    a.field_set(Phase::Grain, "velocity", v.data());
+  } else {
+    std::vector<double> fext(3 * n, 0.0);
+    fext[3 * (n / 2) + 2] = 1e308;  // finite (the host may not set a non-finite force); f/m overflows
+    a.field_set(Phase::Grain, "externalForce", fext.data());
+  }
+  const GrainSet set = a.grains();  // (what the host set: the velocity restored is this one)
   bool failed = false;
+  std::string why;
   try {
     a.step_once();
-  } catch (const NumericError&) {
+  } catch (const NumericError& e) {
     failed = true;
+    why = e.what();
   }
   assert_true(failed);
+  if (overflow_velocity) {
+    const std::string id = "grain id " + std::to_string(set.id[n / 2]) + " ";
+    assert_true(why.find(id) != std::string::npos);
+    assert_true(why.find(overflow_axis == 0 ? "too far beyond the periodic box" : "left the domain") != std::string::npos);
+  }
   const GrainSet& g = a.grains();
   assert_true(a.time() == t_good);
   assert_int_equal(g.size(), n);
   for (std::size_t j = 0; j < n; ++j) {
     assert_true(g.id[j] == before.id[j]);
     assert_true(g.x[j] == before.x[j]);
-    assert_true(g.v[j] == before.v[j]);
+    assert_true(g.v[j] == set.v[j]);
     assert_true(g.w[j] == before.w[j]);
+    assert_true(g.a[j] == before.a[j]);
+    assert_true(g.f_contact[j] == before.f_contact[j]);
+    assert_true(g.torque[j] == before.torque[j]);
+    assert_true(g.alpha[j] == before.alpha[j]);
     assert_int_equal(g.hist[j].size(), before.hist[j].size());
     for (std::size_t q = 0; q < g.hist[j].size(); ++q) {
       assert_true(g.hist[j][q].partner == before.hist[j][q].partner);
       assert_true(g.hist[j][q].xi == before.hist[j][q].xi);
     }
   }
-  std::printf("guard (%s): pile of %zu grains with %zu springs restored bitwise after a host force that overflows\n",
+  std::printf("guard (%s): pile of %zu grains with %zu springs restored bitwise after a host %s that overflows\n",
               move_grain ? "the failing step rebuilds the list" : (presteps % 20 == 19 ? "the failing step re-sorts" : "the list kept"),
-              n, springs);
+              n, springs,
+              overflow_axis == 0 ? "velocity along the periodic x (the step fails before its contact pass)"
+                                 : (overflow_axis == 2 ? "velocity out of the domain" : "force"));
+  if (overflow_velocity) std::printf("  the guard: %s\n", why.c_str());
 }
 
 static void test_guard_restores_springs(void**) {
   guard_case(2000, false);  // the failing step keeps the list
   guard_case(2019, false);  // the failing step is step 2020: a re-sort (every 20 steps) moves the entries
   guard_case(2000, true);   // the failing step rebuilds the list
+  guard_case(2019, false, 0);  // the grain thrown along x cannot be wrapped (a re-sort step)
+  guard_case(2000, false, 2);  // the grain thrown out of the domain along z
 }
 
 int main() {
