@@ -416,6 +416,40 @@ void Solver::stage_body_forces() {
   if (eff_.grains) {
     const std::int64_t n = static_cast<std::int64_t>(gr_.size());
     const bool ext = !gr_.f_ext.empty(), fluid = eff_.coupling, contacts = eff_.contacts, rot = eff_.rotation();
+    if (fused_.half > 0 && !mdl_.rigid) {
+      // with the step's second half-kick of the grains and the guard's test of their state (x, v,
+      // a finite; inside the domain on the axes that are not periodic): one pass over them
+      const double h = fused_.half;
+      const bool per[3] = {box_.periodic[0], box_.periodic[1], box_.periodic[2]};
+      const Vec3 blo = box_.lo, bhi = box_.hi;
+      std::int64_t bad = n, out = n;
+#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt)) reduction(min : bad, out)
+      for (std::int64_t j = 0; j < n; ++j) {
+        Vec3 f = fluid ? gr_.f_fluid[j] : Vec3::Zero().eval();
+        if (contacts) f += gr_.f_contact[j];
+        if (ext) f += gr_.f_ext[j];
+        const Vec3 a = f / gr_.m[j] + g;
+        gr_.a[j] = a;
+        Vec3 v = gr_.v[j];
+        for (int c = 0; c < 3; ++c) v[c] += h * a[c];
+        gr_.v[j] = v;
+        if (rot) {
+          const Vec3 al = gr_.torque[j] / sphere_inertia(gr_.m[j], gr_.d[j]);
+          gr_.alpha[j] = al;
+          Vec3 w = gr_.w[j];
+          for (int c = 0; c < 3; ++c) w[c] += h * al[c];
+          gr_.w[j] = w;
+        }
+        const Vec3& x = gr_.x[j];
+        if (!(x.allFinite() && v.allFinite() && a.allFinite())) bad = std::min(bad, j);
+        for (int ax = 0; ax < 3; ++ax)
+          if (!per[ax] && (x[ax] < blo[ax] || x[ax] > bhi[ax])) out = std::min(out, j);
+      }
+      fused_.checked = true;
+      fused_.bad = bad;
+      fused_.out = out;
+      return;
+    }
 #pragma omp parallel for schedule(static) num_threads(threads_for(n, nt))
     for (std::int64_t j = 0; j < n; ++j) {
       Vec3 f = fluid ? gr_.f_fluid[j] : Vec3::Zero().eval();  // (no fluid force without coupling)

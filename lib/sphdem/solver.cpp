@@ -724,7 +724,14 @@ double Solver::step_once(double dt) {
     double* __restrict gvo = grain_kick ? vec_data(backup_.gr.v) : gv;
     double* __restrict gxo = grain_kick ? vec_data(backup_.gr.x) : gx;
     double* __restrict gwo = grain_kick && rot ? vec_data(backup_.gr.w) : gw;
-#pragma omp parallel num_threads(threads_for(nf + (kick_grains ? ng : 0), nt)) reduction(max : vmax2)
+    // the grains' periodic wrap in the same loop (one pass over their positions less): the first
+    // step of wrap_periodic's loops; a grain that needs more is left to it (gredo)
+    const bool gper = kick_grains && (box_.periodic[0] || box_.periodic[1] || box_.periodic[2]);
+    const bool per[3] = {box_.periodic[0], box_.periodic[1], box_.periodic[2]};
+    const double blo[3] = {box_.lo[0], box_.lo[1], box_.lo[2]}, bhi[3] = {box_.hi[0], box_.hi[1], box_.hi[2]};
+    const double blen[3] = {bhi[0] - blo[0], bhi[1] - blo[1], bhi[2] - blo[2]};
+    int gredo = 0;
+#pragma omp parallel num_threads(threads_for(nf + (kick_grains ? ng : 0), nt)) reduction(max : vmax2) reduction(| : gredo)
     {
 #pragma omp for schedule(static) nowait
       for (std::int64_t i = 0; i < nf; ++i) {
@@ -738,13 +745,35 @@ double Solver::step_once(double dt) {
         }
         vmax2 = std::max(vmax2, s2);
       }
-      if (kick_grains) {
+      if (gper) {
+#pragma omp for schedule(static) nowait
+        for (std::int64_t i = 0; i < ng; ++i) {
+          for (int c = 0; c < 3; ++c) {
+            const std::int64_t k = 3 * i + c;
+            const double v = gv[k] + half * ga[k];
+            gvo[k] = v;
+            double x = gx[k] + dt * v;
+            if (per[c]) {
+              // while (x < lo) x += L; while (x >= hi) x -= L; (wrap_periodic) to one step each
+              if (x < blo[c]) x += blen[c];
+              if (x < blo[c]) gredo = 1;
+              else {
+                if (x >= bhi[c]) x -= blen[c];
+                if (x >= bhi[c]) gredo = 1;
+              }
+            }
+            gxo[k] = x;
+          }
+        }
+      } else if (kick_grains) {
 #pragma omp for simd schedule(static) nowait
         for (std::int64_t k = 0; k < 3 * ng; ++k) {
           const double v = gv[k] + half * ga[k];
           gvo[k] = v;
           gxo[k] = gx[k] + dt * v;
         }
+      }
+      if (kick_grains) {
         if (rot) {
 #pragma omp for simd schedule(static) nowait
           for (std::int64_t k = 0; k < 3 * ng; ++k) gwo[k] = gw[k] + half * gal[k];
@@ -782,17 +811,22 @@ double Solver::step_once(double dt) {
     ++nstep_;
     {
       ScopedTimer tw(prof_["integrate"]);
-      wrap_periodic();
+      wrap_periodic(!gper || gredo != 0);
     }
     if (nstep_ % mdl_.sort_interval == 0) sort_particles();
     dt_pending_ = dt;
     contact_dt_ = sub ? 0.0 : (grains_move ? dt : 0.0);
     grains_done_ = sub;
+    const bool grains_move_now = eff_.grains && t_ >= mdl_.release_time;
+    const bool kick_grains_now = grains_move_now && kick_grains;
+    // the grains' second half-kick and the guard's test of their state in the body forces' pass
+    // (where every grain's acceleration is its own: not a rigid block)
+    fused_.half = kick_grains_now && !mdl_.rigid ? half : 0.0;
+    fused_.checked = false;
     compute_forces();
     grains_done_ = false;
     tm = std::make_unique<ScopedTimer>(prof_["integrate"]);
-    const bool grains_move_now = eff_.grains && t_ >= mdl_.release_time;
-    const bool kick_grains_now = grains_move_now && kick_grains;
+    const bool kick2_grains = kick_grains_now && !(fused_.half > 0);
     // (the re-sort may have moved the arrays: their data pointers again)
     fv = vec_data(fl_.v);
     fa = vec_data(fl_.a);
@@ -800,11 +834,11 @@ double Solver::step_once(double dt) {
     ga = vec_data(gr_.a);
     gw = rot ? vec_data(gr_.w) : nullptr;
     gal = rot ? vec_data(gr_.alpha) : nullptr;
-#pragma omp parallel num_threads(threads_for(nf + (kick_grains_now ? ng : 0), nt))
+#pragma omp parallel num_threads(threads_for(nf + (kick2_grains ? ng : 0), nt))
     {
 #pragma omp for simd schedule(static) nowait
       for (std::int64_t k = 0; k < 3 * nf; ++k) fv[k] += half * fa[k];
-      if (kick_grains_now) {
+      if (kick2_grains) {
 #pragma omp for simd schedule(static) nowait
         for (std::int64_t k = 0; k < 3 * ng; ++k) gv[k] += half * ga[k];
         if (rot) {
@@ -818,12 +852,15 @@ double Solver::step_once(double dt) {
     info_.limiter = lim;
     info_.mean_neighbours = fl_.size() == 0 ? 0.0 : neighbour_sum_ / static_cast<double>(fl_.size());
     check_state();
+    fused_.half = 0;
   } catch (NumericError& e) {
+    fused_.half = 0;
     failure_ = e.what();
     if (mdl_.backup && backup_.valid) restore_backup();
     state_ = State::Failed;
     throw;
   } catch (Error& e) {
+    fused_.half = 0;
     failure_ = e.what();
     if (mdl_.backup && backup_.valid) restore_backup();
     state_ = State::Failed;
@@ -860,7 +897,7 @@ void Solver::compute_forces() {
   }
 }
 
-void Solver::wrap_periodic() {
+void Solver::wrap_periodic(bool grains) {
   if (!box_.periodic[0] && !box_.periodic[1] && !box_.periodic[2]) return;
   const Vec3 L = box_.length();
   const int nt = resolve_threads(mdl_.threads);
@@ -935,6 +972,7 @@ void Solver::wrap_periodic() {
     throw NumericError(o.str());
   };
   if (far < static_cast<std::int64_t>(fl_.size())) thrown("fluid particle", fl_.id[far], fl_.x[far], fl_.v[far]);
+  if (!grains) return;
   wrap(gr_.x, nullptr);
   if (far < static_cast<std::int64_t>(gr_.size())) thrown("grain", gr_.id[far], gr_.x[far], gr_.v[far]);
 }
@@ -1400,11 +1438,18 @@ void Solver::check_state() {
       if (i < f_bad && fluid_bad(i)) f_bad = i;
       if (i < f_out && outside(fl_.x[i])) f_out = i;
     }
+    if (!fused_.checked) {
 #pragma omp for schedule(static) nowait reduction(min : g_bad, g_out)
-    for (std::int64_t k = 0; k < ngi; ++k) {
-      if (k < g_bad && grain_bad(k)) g_bad = k;
-      if (k < g_out && outside(gr_.x[k])) g_out = k;
+      for (std::int64_t k = 0; k < ngi; ++k) {
+        if (k < g_bad && grain_bad(k)) g_bad = k;
+        if (k < g_out && outside(gr_.x[k])) g_out = k;
+      }
     }
+  }
+  if (fused_.checked) {  // (tested in the body forces' pass, after the step's last change of them)
+    g_bad = std::min(fused_.bad, ngi);
+    g_out = std::min(fused_.out, ngi);
+    fused_.checked = false;
   }
   if (f_bad < nfi) {
     bad = f_bad;

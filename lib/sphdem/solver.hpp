@@ -213,7 +213,16 @@ class Solver {
   }
   void restore_backup();
   void sort_particles();
-  void wrap_periodic();
+  void wrap_periodic(bool grains = true);  // grains: false where the step's kick wrapped them
+  // half > 0: stage_body_forces also gives the grains the step's second half-kick (v += half a,
+  // w += half alpha) and tests their state for the guard (checked; bad, out: the lowest index of a
+  // grain with a non-finite x, v or a, and of one outside the domain; n: none), which check_state
+  // then takes instead of its own pass over them
+  struct FusedKick {
+    double half = 0;
+    bool checked = false;
+    std::int64_t bad = 0, out = 0;
+  } fused_;
   std::string diagnose_fluid(std::size_t a) const;
 
   // stages
