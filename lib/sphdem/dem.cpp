@@ -1118,18 +1118,25 @@ void Solver::contacts_loop() {
     // the partners of this grain's half of the list, then the exact test r < ri + rj
     const std::int32_t* __restrict lst = cl.slot.data();
     if (scr) {
+      // (the arrays in locals: through the closure, every byte stored to SON made the compiler load
+      // all the pointers again)
+      Vec3* const pf = PF;
+      const std::int32_t* const ip = IP;
+      Vec3* const spr = SPR;
+      std::uint8_t* const son = SON;
       for (std::int32_t c = CST[i], ce = CST[i + 1]; c < ce; ++c) {
         const std::size_t k = static_cast<std::size_t>(c - cb);
         const Vec3 fc(scr->fx[k], scr->fy[k], scr->fz[k]);  // (zero: no contact)
-        PF[RS * IP[c]] = fc;
+        const std::size_t q = RS * static_cast<std::size_t>(ip[c]);
+        pf[q] = fc;
         f += fc;
         if constexpr (Rot) {
-          PF[RS * IP[c] + 1] = Vec3(scr->tjx[k], scr->tjy[k], scr->tjz[k]);
+          pf[q + 1] = Vec3(scr->tjx[k], scr->tjy[k], scr->tjz[k]);
           tq += Vec3(scr->tix[k], scr->tiy[k], scr->tiz[k]);
         }
         if constexpr (Fric) {
-          SPR[c] = Vec3(scr->sx[k], scr->sy[k], scr->sz[k]);
-          SON[c] = scr->on[k];
+          spr[c] = Vec3(scr->sx[k], scr->sy[k], scr->sz[k]);
+          son[c] = scr->on[k];
         }
       }
     } else
@@ -1169,19 +1176,22 @@ void Solver::contacts_loop() {
         tq += ti;
       }
     }
-    for (std::size_t q = 0; q < np; ++q) {
-      const auto& pl = planes[q];
+    // (the planes and their springs through locals, as above)
+    const auto* const pls = planes.data();
+    const std::size_t npl = np;
+    std::uint8_t* const pon = PON;
+    for (std::size_t q = 0; q < npl; ++q) {
+      const auto& pl = pls[q];
       const double dist = (xi - pl.p).dot(pl.n);
       const double delta = ri - dist;
-      const std::size_t e = static_cast<std::size_t>(i) * np + q;
+      const std::size_t e = static_cast<std::size_t>(i) * npl + q;
       if (delta <= 0) {
-        if constexpr (Fric) PON[e] = 0;
+        if constexpr (Fric) pon[e] = 0;
         continue;
       }
       Vec3 ti, tj;
       f += contact(pl.n, delta, -vi.dot(pl.n), ri, mi, Vec3::Zero(), Vec3::Zero(), dist, 0.0, 0.0, PSPRI + e, PONI + e,
-                   PSPR + e, PON + e,
-                   ti, tj);
+                   PSPR + e, pon + e, ti, tj);
       if constexpr (Rot) tq += ti;
     }
     gr_.f_contact[i] = f;
