@@ -911,8 +911,8 @@ void Solver::wrap_periodic(bool grains) {
   // particle moved, | 2 if a code would leave -1 ... 1 on an axis (crossed twice the same way).
   // A particle more than a few box lengths out is moved back by the whole number of lengths at
   // once (a host's position far out; the old loop, a length at a time, never ended for one thrown
-  // out by a blow-up, where x - L == x); one that cannot be placed in the box so (its position
-  // beyond the precision of a box length) is the step's failure: 'far', the lowest such index.
+  // out by a blow-up, where x - L == x); one more than 2^31 lengths out, or that the shift does not
+  // place in the box, is the step's failure: 'far', the lowest such index.
   std::int64_t far = std::numeric_limits<std::int64_t>::max();
   auto wrap = [&](std::vector<Vec3>& xs, std::uint8_t* __restrict U) {
     const std::int64_t n = static_cast<std::int64_t>(xs.size());
@@ -927,7 +927,14 @@ void Solver::wrap_periodic(bool grains) {
         if (!per[ax]) continue;
         double& x = X[3 * i + ax];
         if (x < lo[ax] - 4.0 * len[ax] || x >= hi[ax] + 4.0 * len[ax]) {
-          x -= std::floor((x - lo[ax]) / len[ax]) * len[ax];
+          // (more than 2^31 box lengths out, the position no longer resolves the box: whether the
+          // shift lands in it depends on the rounding, FMA or not; such a jump fails the step)
+          const double lengths = std::floor((x - lo[ax]) / len[ax]);
+          if (!(std::abs(lengths) < 2147483648.0)) {
+            bad = std::min(bad, i);
+            continue;
+          }
+          x -= lengths * len[ax];
           jump = mv = true;
           int k = 0;
           while (x < lo[ax] && k++ < 2) x += len[ax];

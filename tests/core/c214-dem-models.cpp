@@ -368,6 +368,7 @@ static void guard_case(int presteps, bool move_grain, int overflow_axis = -1) {
   }
   assert_true(failed);
   if (overflow_velocity) {
+    std::printf("  the guard: %s\n", why.c_str());
     const std::string id = "grain id " + std::to_string(set.id[n / 2]) + " ";
     assert_true(why.find(id) != std::string::npos);
     assert_true(why.find(overflow_axis == 0 ? "too far beyond the periodic box" : "left the domain") != std::string::npos);
@@ -395,7 +396,6 @@ static void guard_case(int presteps, bool move_grain, int overflow_axis = -1) {
               n, springs,
               overflow_axis == 0 ? "velocity along the periodic x (the step fails before its contact pass)"
                                  : (overflow_axis == 2 ? "velocity out of the domain" : "force"));
-  if (overflow_velocity) std::printf("  the guard: %s\n", why.c_str());
 }
 
 static void test_guard_restores_springs(void**) {
