@@ -208,6 +208,70 @@ static void test_restore_after_removal(void **state) {
   sphdem_destroy(&s);
 }
 
+/* A host velocity of 1e308 m/s throws one fluid particle far out: along the periodic x the step
+ * fails in the periodic wrap (before, the wrap's loop never ended: x - L == x at 1e305 m), along z,
+ * out of a box periodic in x and y only, the fluid's grid copes (it stops a box length beyond the
+ * domain; before, a grid sized by the particles' extent) and the guard names the particle as having
+ * left the domain. Either way the step returns SPHDEM_ERR_NUMERIC naming that particle, and the
+ * handle holds the state before it (the velocity as the host set it). */
+static void thrown_out(int axis) {
+  sphdem_solver *s = colliding_blobs(1e-3, 0.3, "variable", 0.0, 0);
+  if (axis == 2) { /* the same blobs in a box closed along z */
+    sphdem_destroy(&s);
+    s = unit_box("(x y)");
+    assert_int_equal(sphdem_param_set_bool(s, "system/controlDict/adjustTimeStep", 0), SPHDEM_OK);
+    assert_int_equal(sphdem_param_set_real(s, "system/controlDict/deltaT", 1e-3), SPHDEM_OK);
+    enum { N = 8, NP = N * N * N };
+    static double x[3 * NP], m[NP];
+    for (int q = 0; q < NP; ++q) {
+      int i = q % N, j = (q / N) % N, k = q / (N * N);
+      x[3 * q] = (i + 0.5) / N;
+      x[3 * q + 1] = (j + 0.5) / N;
+      x[3 * q + 2] = (k + 0.5) / N * 0.9; /* (below the lid) */
+      m[q] = 1000.0 / NP;
+    }
+    assert_int_equal(sphdem_fluid_add(s, NP, x, NULL, m, NULL, NULL), SPHDEM_OK);
+    assert_int_equal(sphdem_initialize(s), SPHDEM_OK);
+  }
+  for (int n = 0; n < 3; ++n) assert_int_equal(sphdem_step_once(s, 0.0, NULL), SPHDEM_OK);
+  int64_t n = 0;
+  assert_int_equal(sphdem_field_copy(s, SPHDEM_PHASE_FLUID, "velocity", NULL, 0, &n), SPHDEM_OK);
+  double *v = test_malloc(sizeof(double) * (size_t)n);
+  assert_int_equal(sphdem_field_copy(s, SPHDEM_PHASE_FLUID, "velocity", v, n, &n), SPHDEM_OK);
+  const int64_t q = n / 3 / 2;
+  v[3 * q + axis] = 1e308;
+  assert_int_equal(sphdem_field_set(s, SPHDEM_PHASE_FLUID, "velocity", v, n), SPHDEM_OK);
+  int64_t ids[MAXV];
+  snapshot_ids(s, ids);
+  static double before[NFIELDS][MAXV], after[NFIELDS][MAXV];
+  snapshot(s, before);
+  double t_good = 0, t = -1;
+  sphdem_time(s, &t_good);
+  assert_int_equal(sphdem_step_once(s, 0.0, NULL), SPHDEM_ERR_NUMERIC);
+  const char *msg = sphdem_last_error(s);
+  printf("thrown out along %c: %s\n", "xyz"[axis], msg);
+  char id[64];
+  snprintf(id, sizeof id, "fluid particle id %lld ", (long long)ids[q]);
+  assert_non_null(strstr(msg, id));
+  assert_non_null(strstr(msg, axis == 0 ? "too far beyond the periodic box" : "left the domain"));
+  assert_int_equal(sphdem_time(s, &t), SPHDEM_OK);
+  assert_true(t == t_good);
+  snapshot(s, after);
+  for (int f = 0; f < NFIELDS; ++f) assert_memory_equal(before[f], after[f], sizeof before[f]);
+  test_free(v);
+  sphdem_destroy(&s);
+}
+
+static void test_thrown_out_periodic(void **state) {
+  (void)state;
+  thrown_out(0);
+}
+
+static void test_thrown_out_of_the_domain(void **state) {
+  (void)state;
+  thrown_out(2);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_blow_up_is_diagnosed),
@@ -215,6 +279,8 @@ int main(void) {
       cmocka_unit_test(test_blow_up_in_a_resort),
       cmocka_unit_test(test_stable_run_survives),
       cmocka_unit_test(test_restore_after_removal),
+      cmocka_unit_test(test_thrown_out_periodic),
+      cmocka_unit_test(test_thrown_out_of_the_domain),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
