@@ -720,10 +720,11 @@ double Solver::step_once(double dt) {
     double* __restrict gw = rot ? vec_data(gr_.w) : nullptr;
     const double* __restrict gal = rot ? vec_data(gr_.alpha) : nullptr;
     // where the kick writes the grains' new x, v, w: in place, or into the backup's arrays (then
-    // swapped in, the old ones left as the backup)
-    double* __restrict gvo = grain_kick ? vec_data(backup_.gr.v) : gv;
-    double* __restrict gxo = grain_kick ? vec_data(backup_.gr.x) : gx;
-    double* __restrict gwo = grain_kick && rot ? vec_data(backup_.gr.w) : gw;
+    // swapped in, the old ones left as the backup); not restrict: in place they are gv, gx, gw
+    // (based on them, so the writes through them are allowed)
+    double* gvo = grain_kick ? vec_data(backup_.gr.v) : gv;
+    double* gxo = grain_kick ? vec_data(backup_.gr.x) : gx;
+    double* gwo = grain_kick && rot ? vec_data(backup_.gr.w) : gw;
     // the grains' periodic wrap in the same loop (one pass over their positions less): the first
     // step of wrap_periodic's loops; a grain that needs more is left to it (gredo)
     const bool gper = kick_grains && (box_.periodic[0] || box_.periodic[1] || box_.periodic[2]);
