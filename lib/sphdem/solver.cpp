@@ -824,6 +824,10 @@ double Solver::step_once(double dt) {
     // (where every grain's acceleration is its own: not a rigid block)
     fused_.half = kick_grains_now && !mdl_.rigid ? half : 0.0;
     fused_.checked = false;
+    struct FusedOff {  // (off again however the step ends: no later evaluation may kick)
+      FusedKick& f;
+      ~FusedOff() { f.half = 0; f.checked = false; }
+    } fused_off{fused_};
     compute_forces();
     grains_done_ = false;
     tm = std::make_unique<ScopedTimer>(prof_["integrate"]);
@@ -853,15 +857,12 @@ double Solver::step_once(double dt) {
     info_.limiter = lim;
     info_.mean_neighbours = fl_.size() == 0 ? 0.0 : neighbour_sum_ / static_cast<double>(fl_.size());
     check_state();
-    fused_.half = 0;
   } catch (NumericError& e) {
-    fused_.half = 0;
     failure_ = e.what();
     if (mdl_.backup && backup_.valid) restore_backup();
     state_ = State::Failed;
     throw;
   } catch (Error& e) {
-    fused_.half = 0;
     failure_ = e.what();
     if (mdl_.backup && backup_.valid) restore_backup();
     state_ = State::Failed;
