@@ -29,15 +29,6 @@
 
 namespace sphdem {
 
-namespace {
-// Frees a scratch array (kept, the scratch of every rare operation would add to the memory that a
-// run holds all the time; the peak is that of the largest single operation).
-template <class T>
-void release(std::vector<T>& v) {
-  std::vector<T>().swap(v);
-}
-}  // namespace
-
 void Solver::pack_grains(GrainPacked& g, double range, bool natural) {
   const int nt = resolve_threads(mdl_.threads);
   const std::size_t n = gr_.size();
@@ -366,9 +357,9 @@ void Solver::update_contact_pack(double dmax) {
     }
   }
   build_incoming();
-  // (the scratch is kept: a bed in motion rebuilds every few dozen steps, and a build that
-  // allocated its scratch again took its pages' faults and zeroing each time, 3 ... 4 % of a 50k
-  // bed's step; the largest build's scratch is held at any rate at its peak)
+  // (the scratch is kept: a bed in motion rebuilds every few dozen steps, and no build allocates
+  // once it has grown; the largest build's scratch is held at its peak at any rate. Freeing it
+  // instead cost no measurable time on a 50k bed, but peak memory on one thread 5.9 % less.)
   cl.valid = true;
 }
 
