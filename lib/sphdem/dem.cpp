@@ -696,13 +696,11 @@ inline Vec3 tangential(Vec3& xi, const Vec3& n, const Vec3& vt, double dt, doubl
 }
 
 // A chunk's results, per entry (index: entry - first entry of the chunk)
+// (the partner's reaction and the springs are written by the vector pass itself, to their places)
 struct ContactScratch {
   static constexpr int kCap = 128;  // entries per chunk (the scratch stays in L1)
   alignas(64) double fx[kCap + 8], fy[kCap + 8], fz[kCap + 8];  // force on the owner
   alignas(64) double tix[kCap + 8], tiy[kCap + 8], tiz[kCap + 8];  // torque on the owner
-  alignas(64) double tjx[kCap + 8], tjy[kCap + 8], tjz[kCap + 8];  // torque on the partner
-  alignas(64) double sx[kCap + 8], sy[kCap + 8], sz[kCap + 8];  // the spring after the step
-  alignas(64) std::uint8_t on[kCap + 8];
 };
 
 #ifdef SPHDEM_GCC105593
@@ -819,21 +817,28 @@ template <class L> struct VectorLaw;
 template <> struct VectorLaw<LinearLaw> { using type = LinearLawV; };
 template <> struct VectorLaw<HertzLaw> { using type = HertzLawV; };
 
-// Entries [cb, ce) (whole rows: owner own[c], partner slot lst[c]) into sc (index c - cb); omax:
-// the largest overlap / R per lane; ne: the list's length; in_pos, react: where the reactions go
-// (ContactList::in_pos, pf), to be asked for ahead of the writes.
+// Entries [cb, ce) (whole rows: owner own[c], partner slot lst[c]): the forces and torques on the
+// owners into sc (index c - cb), which the per-grain pass sums; the partners' reactions (force and,
+// with friction, torque: 48 bytes) to their places in the partners' incoming ranges, react[in_pos[c]]
+// (ContactList::in_pos, pf), and the springs after the step to spr_out/son_out (read from spr/son,
+// which may be the same arrays: each block is read before it is written). omax: the largest
+// overlap / R per lane; ne: the list's length.
 template <class LawV, bool Fric, class CrossedRij>
 void contact_entries_avx512(const double* slots, const std::int32_t* own, const std::int32_t* lst, const Vec3* spr,
-                            const std::uint8_t* son, std::int32_t cb, std::int32_t ce, const LawV& law, double dt,
-                            double kt_ratio, double sqrt_ratio, double mu, ContactScratch& sc, V8& omax,
-                            std::int32_t ne, const std::int32_t* in_pos, const Vec3* react, const std::int8_t* wr,
-                            CrossedRij&& crossed_rij) {
+                            const std::uint8_t* son, Vec3* spr_out, std::uint8_t* son_out, std::int32_t cb,
+                            std::int32_t ce, const LawV& law, double dt, double kt_ratio, double sqrt_ratio, double mu,
+                            ContactScratch& sc, V8& omax, std::int32_t ne, const std::int32_t* in_pos, Vec3* react,
+                            const std::int8_t* wr, CrossedRij&& crossed_rij) {
   constexpr std::int32_t kPrefetchAhead = 16, kSpringAhead = 64;
   const V8 zero(0.0), one(1.0), half(0.5), vdt(dt), vkr(kt_ratio), vsr(sqrt_ratio), vmu(mu);
   // the spring components out of eight interleaved Vec3 (24 doubles in three registers)
   const __m512i ix1 = _mm512_setr_epi64(0, 3, 6, 9, 12, 15, 0, 0), ix2 = _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 10, 13);
   const __m512i iy1 = _mm512_setr_epi64(1, 4, 7, 10, 13, 0, 0, 0), iy2 = _mm512_setr_epi64(0, 1, 2, 3, 4, 8, 11, 14);
   const __m512i iz1 = _mm512_setr_epi64(2, 5, 8, 11, 14, 0, 0, 0), iz2 = _mm512_setr_epi64(0, 1, 2, 3, 4, 9, 12, 15);
+  // and back: x, y, z (one register each) into 24 interleaved doubles (x0 y0 z0 x1 ...)
+  const __m512i oa1 = _mm512_setr_epi64(0, 8, 0, 1, 9, 0, 2, 10), oa2 = _mm512_setr_epi64(0, 1, 8, 3, 4, 9, 6, 7);
+  const __m512i ob1 = _mm512_setr_epi64(0, 3, 11, 0, 4, 12, 0, 5), ob2 = _mm512_setr_epi64(10, 1, 2, 11, 4, 5, 12, 7);
+  const __m512i oc1 = _mm512_setr_epi64(13, 0, 6, 14, 0, 7, 15, 0), oc2 = _mm512_setr_epi64(0, 13, 2, 3, 14, 5, 6, 15);
   for (std::int32_t c0 = cb; c0 < ce; c0 += 8) {
     const int cnt = std::min<std::int32_t>(8, ce - c0);
     const __mmask8 valid = static_cast<__mmask8>((1u << cnt) - 1u);
@@ -869,12 +874,15 @@ void contact_entries_avx512(const double* slots, const std::int32_t* own, const 
       __builtin_prefetch(a + 64);
       __builtin_prefetch(a + 128);
     }
-    // the places of this block's reactions, which the chunk's per-grain pass writes (scattered
-    // over the partners' incoming ranges)
-    for (int l = 0; l < cnt; ++l) {
-      const Vec3* a = react + (Fric ? 2 : 1) * static_cast<std::size_t>(in_pos[c0 + l]);
-      __builtin_prefetch(a, 1);
-      if constexpr (Fric) __builtin_prefetch(reinterpret_cast<const char*>(a) + 47, 1);
+    // the places of the reactions of the block after next (scattered over the partners' incoming
+    // ranges)
+    for (int l = 0; l < 8; ++l) {
+      const std::int32_t c = c0 + kPrefetchAhead + l;
+      if (c < ne) {
+        const Vec3* a = react + (Fric ? 2 : 1) * static_cast<std::size_t>(in_pos[c]);
+        __builtin_prefetch(a, 1);
+        if constexpr (Fric) __builtin_prefetch(reinterpret_cast<const char*>(a) + 47, 1);
+      }
     }
     const SlotsV A = load_slots<Fric>(slots, io), B = load_slots<Fric>(slots, ip);
     V3 rij = A.x - B.x;
@@ -901,16 +909,19 @@ void contact_entries_avx512(const double* slots, const std::int32_t* own, const 
     V3 fc = fn * n;
     omax = vmax(omax, vsel(in, delta / R, zero));
     const std::size_t k = static_cast<std::size_t>(c0 - cb);
+    V3 tjv{zero, zero, zero};  // the torque on the partner (friction)
     if constexpr (Fric) {
       const V8 li = A.r - half * delta, lj = B.r - half * delta;
       const V3 vrel = (A.u - B.u) - cross(li * A.w + lj * B.w, n);
       const V3 vt = vrel - dot(vrel, n) * n;
       const double* sp = reinterpret_cast<const double*>(spr + c0);
       const int nd = 3 * cnt;
-      const __m512d s0 = _mm512_maskz_loadu_pd(static_cast<__mmask8>(nd >= 8 ? 0xFF : (1u << nd) - 1u), sp);
-      const __m512d s1 = _mm512_maskz_loadu_pd(
-          static_cast<__mmask8>(nd >= 16 ? 0xFF : nd <= 8 ? 0 : (1u << (nd - 8)) - 1u), sp + 8);
-      const __m512d s2 = _mm512_maskz_loadu_pd(static_cast<__mmask8>(nd <= 16 ? 0 : (1u << (nd - 16)) - 1u), sp + 16);
+      const __mmask8 m0 = static_cast<__mmask8>(nd >= 8 ? 0xFF : (1u << nd) - 1u),
+                     m1 = static_cast<__mmask8>(nd >= 16 ? 0xFF : nd <= 8 ? 0 : (1u << (nd - 8)) - 1u),
+                     m2 = static_cast<__mmask8>(nd <= 16 ? 0 : (1u << (nd - 16)) - 1u);
+      const __m512d s0 = _mm512_maskz_loadu_pd(m0, sp);
+      const __m512d s1 = _mm512_maskz_loadu_pd(m1, sp + 8);
+      const __m512d s2 = _mm512_maskz_loadu_pd(m2, sp + 16);
       const V3 old{_mm512_permutex2var_pd(_mm512_permutex2var_pd(s0, ix1, s1), ix2, s2),
                    _mm512_permutex2var_pd(_mm512_permutex2var_pd(s0, iy1, s1), iy2, s2),
                    _mm512_permutex2var_pd(_mm512_permutex2var_pd(s0, iz1, s1), iz2, s2)};
@@ -936,17 +947,28 @@ void contact_entries_avx512(const double* slots, const std::int32_t* own, const 
       _mm512_store_pd(sc.tix + k, vsel(in, ti.x, zero).v);
       _mm512_store_pd(sc.tiy + k, vsel(in, ti.y, zero).v);
       _mm512_store_pd(sc.tiz + k, vsel(in, ti.z, zero).v);
-      _mm512_store_pd(sc.tjx + k, vsel(in, tj.x, zero).v);
-      _mm512_store_pd(sc.tjy + k, vsel(in, tj.y, zero).v);
-      _mm512_store_pd(sc.tjz + k, vsel(in, tj.z, zero).v);
-      _mm512_store_pd(sc.sx + k, so.x.v);
-      _mm512_store_pd(sc.sy + k, so.y.v);
-      _mm512_store_pd(sc.sz + k, so.z.v);
-      for (int l = 0; l < 8; ++l) sc.on[k + l] = static_cast<std::uint8_t>((in >> l) & 1u);
+      double* so_out = reinterpret_cast<double*>(spr_out + c0);
+      _mm512_mask_storeu_pd(so_out, m0,
+                            _mm512_permutex2var_pd(_mm512_permutex2var_pd(so.x.v, oa1, so.y.v), oa2, so.z.v));
+      _mm512_mask_storeu_pd(so_out + 8, m1,
+                            _mm512_permutex2var_pd(_mm512_permutex2var_pd(so.x.v, ob1, so.y.v), ob2, so.z.v));
+      _mm512_mask_storeu_pd(so_out + 16, m2,
+                            _mm512_permutex2var_pd(_mm512_permutex2var_pd(so.x.v, oc1, so.y.v), oc2, so.z.v));
+      for (int l = 0; l < cnt; ++l) son_out[c0 + l] = static_cast<std::uint8_t>((in >> l) & 1u);
+      tjv = vsel(in, tj, V3{zero, zero, zero});
     }
-    _mm512_store_pd(sc.fx + k, vsel(in, fc.x, zero).v);
-    _mm512_store_pd(sc.fy + k, vsel(in, fc.y, zero).v);
-    _mm512_store_pd(sc.fz + k, vsel(in, fc.z, zero).v);
+    fc = vsel(in, fc, V3{zero, zero, zero});
+    _mm512_store_pd(sc.fx + k, fc.x.v);
+    _mm512_store_pd(sc.fy + k, fc.y.v);
+    _mm512_store_pd(sc.fz + k, fc.z.v);
+    // the partners' reactions, one entry per row of the transposed block: fx fy fz (tjx tjy tjz)
+    const __m512d rows[8] = {fc.x.v, fc.y.v, fc.z.v, tjv.x.v, tjv.y.v, tjv.z.v, zero.v, zero.v};
+    __m512d ent[8];
+    transpose8(rows, ent);
+    constexpr __mmask8 kRow = Fric ? 0x3F : 0x07;
+    for (int l = 0; l < cnt; ++l)
+      _mm512_mask_storeu_pd(reinterpret_cast<double*>(react + (Fric ? 2 : 1) * static_cast<std::size_t>(in_pos[c0 + l])),
+                            kRow, ent[l]);
   }
 }
 #endif
@@ -1111,24 +1133,11 @@ void Solver::contacts_loop() {
     if (scr) {
       // (the arrays in locals: through the closure, every byte stored to SON made the compiler load
       // all the pointers again)
-      Vec3* const pf = PF;
-      const std::int32_t* const ip = IP;
-      Vec3* const spr = SPR;
-      std::uint8_t* const son = SON;
+      // (the reactions and the springs are in place: the sums on this grain, in the row's order)
       for (std::int32_t c = CST[i], ce = CST[i + 1]; c < ce; ++c) {
         const std::size_t k = static_cast<std::size_t>(c - cb);
-        const Vec3 fc(scr->fx[k], scr->fy[k], scr->fz[k]);  // (zero: no contact)
-        const std::size_t q = RS * static_cast<std::size_t>(ip[c]);
-        pf[q] = fc;
-        f += fc;
-        if constexpr (Rot) {
-          pf[q + 1] = Vec3(scr->tjx[k], scr->tjy[k], scr->tjz[k]);
-          tq += Vec3(scr->tix[k], scr->tiy[k], scr->tiz[k]);
-        }
-        if constexpr (Fric) {
-          spr[c] = Vec3(scr->sx[k], scr->sy[k], scr->sz[k]);
-          son[c] = scr->on[k];
-        }
+        f += Vec3(scr->fx[k], scr->fy[k], scr->fz[k]);  // (zero: no contact)
+        if constexpr (Rot) tq += Vec3(scr->tix[k], scr->tiy[k], scr->tiz[k]);
       }
     } else
     for (std::int32_t c = cl.start[i], ce = cl.start[i + 1]; c < ce; ++c) {
@@ -1208,10 +1217,32 @@ void Solver::contacts_loop() {
         grain(i++, nullptr, 0);
         continue;
       }
-      contact_entries_avx512<LawV, Fric>(slots, cl.own.data(), cl.slot.data(), SPRI, SONI, cb, CST[ie], lawv, dt,
-                                         kt_ratio, sqrt_ratio, mu, scr, om, nei, IP, PF, WR,
-                                         crossed_rij);
-      for (; i < ie; ++i) grain(i, &scr, cb);
+      contact_entries_avx512<LawV, Fric>(slots, cl.own.data(), cl.slot.data(), SPRI, SONI, SPR, SON, cb, CST[ie], lawv,
+                                         dt, kt_ratio, sqrt_ratio, mu, scr, om, nei, IP, PF, WR, crossed_rij);
+      // the chunk's grains: the sums of their entries here; a grain near a wall plane (a margin
+      // of 1e-9 r around the exact test, which grain() makes) is left to grain()
+      for (; i < ie; ++i) {
+        const GrainPacked::Slot& own = CS[i];
+        const bool crossed = WR && (WR[3 * i] | WR[3 * i + 1] | WR[3 * i + 2]);
+        const Vec3 xi = crossed ? gr_.x[i] : Vec3(own.x, own.y, own.z);
+        const double reach = own.r * (1.0 + 1e-9);
+        bool near = false;
+        for (std::size_t q = 0; q < np; ++q) near |= (xi - planes[q].p).dot(planes[q].n) < reach;
+        if (near) {
+          grain(i, &scr, cb);
+          continue;
+        }
+        Vec3 f = Vec3::Zero(), tq = Vec3::Zero();
+        for (std::int32_t c = CST[i], ce = CST[i + 1]; c < ce; ++c) {
+          const std::size_t k = static_cast<std::size_t>(c - cb);
+          f += Vec3(scr.fx[k], scr.fy[k], scr.fz[k]);  // (zero: no contact)
+          if constexpr (Rot) tq += Vec3(scr.tix[k], scr.tiy[k], scr.tiz[k]);
+        }
+        if constexpr (Fric)
+          for (std::size_t q = 0; q < np; ++q) PON[static_cast<std::size_t>(i) * np + q] = 0;
+        gr_.f_contact[i] = f;
+        if constexpr (Rot) gr_.torque[i] = tq;
+      }
     }
     alignas(64) double oml[8];
     _mm512_store_pd(oml, om.v);
