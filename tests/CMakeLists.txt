@@ -83,6 +83,13 @@ target_include_directories(c217-neighbour-reuse PRIVATE ${CMAKE_CURRENT_SOURCE_D
 add_test(NAME c217-neighbour-reuse COMMAND c217-neighbour-reuse)
 set_tests_properties(c217-neighbour-reuse PROPERTIES LABELS core TIMEOUT ${SPHDEM_TIMEOUT_CORE} PROCESSORS 2)
 
+# (through the ABI, as a host sees a failed allocation; the test replaces the global operator new)
+add_executable(c218-out-of-memory core/c218-out-of-memory.cpp)
+target_link_libraries(c218-out-of-memory PRIVATE sphdem::sphdem CMocka::CMocka)
+target_include_directories(c218-out-of-memory PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+add_test(NAME c218-out-of-memory COMMAND c218-out-of-memory)
+set_tests_properties(c218-out-of-memory PROPERTIES LABELS core TIMEOUT ${SPHDEM_TIMEOUT_CORE} PROCESSORS 2)
+
 sphdem_validation_test(v300-hydrostatic)
 sphdem_validation_test(v301-poiseuille)
 sphdem_validation_test(v310-sedimentation)

@@ -43,6 +43,7 @@ void Solver::pack_grains(GrainPacked& g, double range, bool natural) {
   auto pos_of = [&](std::size_t c) -> Vec3 { return image_position(gr_.x[g.cand[c].src], g.cand[c], L); };
   clip_grid(g.grid);
   g.grid.build_with(nc, pos_of, range, g.order, 1, nt);
+  reserve_scratch(g.grid);
   auto rs = [nc](std::vector<double>& v) { v.resize(nc); };
   g.src.resize(nc);
   const std::int64_t nci = static_cast<std::int64_t>(nc);
@@ -296,12 +297,14 @@ void Solver::update_contact_pack(double dmax) {
   // (the search used to run in the grid's order, with a dynamic schedule: rows found by one core
   // and read by the other, and each grain's row start written next to the other core's.)
   if (carry) hist_mirrored_ = false;
+  RegionFailure fail;  // (the rows and the list grow: an allocation may fail)
 #pragma omp parallel num_threads(threads_for(n, nt))
   {
     const int t = omp_thread(), nth = omp_threads();
     const std::int64_t ib = n * t / nth, ie = n * (t + 1) / nth;
     NeighbourScratch& nb = scratch(t);
     nb.out.clear();
+    fail.run([&] {
     for (std::int64_t i = ib; i < ie; ++i) {
       const GrainPacked::Slot& own = CS[i];  // natural slots: the owned grain i is slot i
       const double xi = own.x, yi = own.y, zi = own.z, ri = own.r;
@@ -325,9 +328,10 @@ void Solver::update_contact_pack(double dmax) {
                 [KEY](std::int32_t a, std::int32_t b) { return KEY[a] < KEY[b]; });
       cl.start[i + 1] = static_cast<std::int32_t>(nb.out.size() - row);
     }
+    });
 #pragma omp barrier
 #pragma omp single
-    {
+    fail.run([&] {
       for (std::int64_t i = 0; i < n; ++i) cl.start[i + 1] += cl.start[i];
       const std::size_t ne = static_cast<std::size_t>(cl.start[n]);
       cl.slot.resize(ne);
@@ -335,7 +339,8 @@ void Solver::update_contact_pack(double dmax) {
         cl.spr.resize(ne);  // (set below, by the thread of each row)
         cl.son.resize(ne);
       }
-    }
+    });
+    if (!fail.failed()) {
     std::copy(nb.out.begin(), nb.out.end(), cl.slot.begin() + cl.start[ib]);
     if (carry) {
       for (std::int32_t c = cl.start[ib]; c < cl.start[ie]; ++c) {
@@ -355,7 +360,9 @@ void Solver::update_contact_pack(double dmax) {
         }
       }
     }
+    }
   }
+  fail.rethrow();
   build_incoming();
   // (the scratch is kept: a bed in motion rebuilds every few dozen steps, and no build allocates
   // once it has grown; the largest build's scratch is held at its peak at any rate. Freeing it

@@ -37,6 +37,7 @@ void make_ghosts(const std::vector<Vec3>& pos, const Box& box, double range,
   const int T = team_for_split(threads_for(n, nt));
   std::int64_t counts[kMaxTeam + 1] = {0};
   const std::size_t first = out.size();
+  RegionFailure fail;  // (the images' array grows)
 #pragma omp parallel num_threads(T)
   {
     const int t = omp_thread(), nth = omp_threads();
@@ -47,12 +48,12 @@ void make_ghosts(const std::vector<Vec3>& pos, const Box& box, double range,
     counts[t + 1] = c;
 #pragma omp barrier
 #pragma omp single
-    {
+    fail.run([&] {
       for (int k = 0; k < nth; ++k) counts[k + 1] += counts[k];
       out.resize(first + static_cast<std::size_t>(counts[nth]));
-    }
+    });
     std::size_t o = first + static_cast<std::size_t>(counts[t]);
-    for (std::int64_t q = q0; q < q1; ++q) {
+    for (std::int64_t q = q0; q < (fail.failed() ? q0 : q1); ++q) {
       if (span(static_cast<std::size_t>(q), lo, hi) == 0) continue;
       for (int sx = lo[0]; sx <= hi[0]; ++sx)
         for (int sy = lo[1]; sy <= hi[1]; ++sy)
@@ -66,6 +67,7 @@ void make_ghosts(const std::vector<Vec3>& pos, const Box& box, double range,
           }
     }
   }
+  fail.rethrow();
 }
 
 }  // namespace sphdem

@@ -91,6 +91,17 @@ class CellGrid {
       }
     }
   }
+  // A bound on the candidates one query visits (the fullest cell's slots times the cells within
+  // reach), so that the queries' scratch is sized before the parallel loops that use it (an
+  // allocation failing inside one could not be reported). (The exact maximum over the cells cost 3 %
+  // of a 300k dam break's step at its rebuilds; the bound is a few thousand slots.)
+  std::int64_t max_candidates() const {
+    std::int32_t m = 0;
+    const std::int64_t nc = static_cast<std::int64_t>(nx) * ny * nz;
+    for (std::int64_t c = 0; c < nc; ++c) m = std::max(m, start[c + 1] - start[c]);
+    const std::int64_t w = 2 * reach + 1;
+    return static_cast<std::int64_t>(m) * w * w * w;
+  }
   int reach = 1;
   // The grid spans the points' bounding box within [clip_lo, clip_hi] (the owner sets it: the
   // domain with a margin); points outside it fall into the boundary cells, where they still find

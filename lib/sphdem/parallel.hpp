@@ -1,7 +1,10 @@
 // sphdem — OpenMP helpers. Every loop over particles runs through these; each solver has its own
 // thread count (no global setting is changed).
 #pragma once
+#include <atomic>
 #include <chrono>
+#include <exception>
+#include <mutex>
 #ifdef _OPENMP
 #include <omp.h>
 #endif
@@ -20,6 +23,33 @@ inline int resolve_threads(int requested) {
 // 10k grains ran its light loops on one thread while the other waited: 2 threads were no faster
 // than one.)
 inline int threads_for(long long n, int nt) { return n < 2048 ? 1 : nt; }
+// An exception may not leave an OpenMP region (the runtime terminates the process, the host's
+// with it): where a region's work can throw (its scratch grows: std::bad_alloc), each part between
+// its barriers runs through run(), which catches the exception; the threads skip the parts after
+// one failed (they still meet at the barriers), and rethrow() raises the first after the region.
+class RegionFailure {
+ public:
+  template <class F>
+  void run(F&& f) noexcept {
+    if (failed()) return;
+    try {
+      f();
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(m_);
+      if (!ep_) ep_ = std::current_exception();
+      failed_.store(true, std::memory_order_relaxed);
+    }
+  }
+  bool failed() const { return failed_.load(std::memory_order_relaxed); }
+  void rethrow() {
+    if (ep_) std::rethrow_exception(ep_);
+  }
+
+ private:
+  std::atomic<bool> failed_{false};
+  std::mutex m_;
+  std::exception_ptr ep_;
+};
 // The most threads a loop with a fixed-size table of per-thread parts uses (the work splits, the
 // packs' two-pass fills): a larger request runs such loops on this many threads.
 constexpr int kMaxTeam = 64;

@@ -10,6 +10,7 @@
 #include <limits>
 #include <memory>
 #include <numeric>
+#include <new>
 #include <sstream>
 
 #include "parallel.hpp"
@@ -671,11 +672,21 @@ double Solver::stable_dt(std::string* limiter) const {
 double Solver::step_once(double dt) {
   require_state_not_failed(state_);
   if (state_ != State::Initialized) throw Error(Status::SPHDEM_ERR_STATE, "step: initialize the solver first");
+  // (the last step's backup is not this one's: a failure before save_backup has made the new one
+  // must not restore it)
+  backup_.valid = false;
+  const long long step_no = nstep_ + 1;
+  const double t_start = t_;
   std::string lim;
   double dt_stable;
-  {
+  try {
     ScopedTimer tdt(prof_["timeStep"]);
     dt_stable = stable_dt(&lim);
+  } catch (std::bad_alloc&) {
+    std::ostringstream m;
+    m << "out of memory in step " << step_no << " (t = " << t_start
+      << "), before it changed the state: the step can be tried again";
+    throw Error(Status::SPHDEM_ERR_MEMORY, m.str());
   }
   if (!(dt > 0)) {
     if (mdl_.adjust_dt) {
@@ -689,6 +700,7 @@ double Solver::step_once(double dt) {
   }
   if (dt_first_ == 0) dt_first_ = dt;
   const int nt = resolve_threads(mdl_.threads);
+  bool touched = false;  // (whether the step has begun to change the state)
   try {
     const bool grains_move = eff_.grains && t_ >= mdl_.release_time;
     const bool sub = grains_move && eff_.contacts && mdl_.substeps > 1;
@@ -703,6 +715,9 @@ double Solver::step_once(double dt) {
     }
     const double half = 0.5 * dt;
     auto tm = std::make_unique<ScopedTimer>(prof_["integrate"]);
+    // (nothing from here to the grains' swap below allocates: with grain_kick the backup holds the
+    // fluid's state, and the grains' own arrays are the state until the swap makes them the backup)
+    touched = true;
     const std::int64_t nf = static_cast<std::int64_t>(fl_.size());
     const std::int64_t ng = static_cast<std::int64_t>(gr_.size());
     const bool rot = eff_.rotation();
@@ -787,6 +802,7 @@ double Solver::step_once(double dt) {
       if (rot) {
         gr_.w.swap(b.w); gr_.alpha.swap(b.alpha); gr_.torque.swap(b.torque);
       }
+      backup_.valid = true;  // (from here: the springs' arrays below are sized, which may fail)
       if (backup_.springs_pending) {
         // the list's springs as they are become the backup's: the step's contact pass reads them
         // there and writes the list's arrays (sized here, their contents left)
@@ -867,6 +883,29 @@ double Solver::step_once(double dt) {
     if (mdl_.backup && backup_.valid) restore_backup();
     state_ = State::Failed;
     throw;
+  } catch (std::exception& e) {
+    // an allocation that failed (or another library's error) part-way through the step: the
+    // state before it back where the guard keeps one (restoring allocates little, and may fail too)
+    const bool oom = dynamic_cast<std::bad_alloc*>(&e) != nullptr;
+    std::ostringstream m;
+    m << (oom ? "out of memory" : "internal error (" + std::string(e.what()) + ")") << " in step " << step_no
+      << " (t = " << t_start << ")";
+    if (!touched) {  // (in the guard's backup: the state is as it was)
+      m << ", before it changed the state: the step can be tried again";
+      throw Error(oom ? Status::SPHDEM_ERR_MEMORY : Status::SPHDEM_ERR_INTERNAL, m.str());
+    }
+    bool restored = false;
+    if (mdl_.backup && backup_.valid) {
+      try {
+        restore_backup();
+        restored = true;
+      } catch (std::exception&) {
+      }
+    }
+    m << (restored ? ": the state before the step was restored" : ": the state is the step's, part-way");
+    failure_ = m.str();
+    state_ = State::Failed;
+    throw Error(oom ? Status::SPHDEM_ERR_MEMORY : Status::SPHDEM_ERR_INTERNAL, failure_);
   }
   return dt;
 }
@@ -887,6 +926,13 @@ long long Solver::advance(double dt_host) {
     if (t_end - t_ <= 1e-12 * std::abs(t_end)) { t_ = t_end; break; }
   }
   return n;
+}
+
+void Solver::reserve_scratch(const CellGrid& grid) {
+  const int nt = resolve_threads(mdl_.threads);
+  if (static_cast<int>(scratch_.size()) < nt) scratch_.resize(nt);
+  const std::size_t m = static_cast<std::size_t>(grid.max_candidates());
+  for (NeighbourScratch& nb : scratch_) nb.ensure(m);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -501,6 +501,8 @@ class Solver {
   double neighbour_sum_ = 0;
   std::vector<NeighbourScratch> scratch_;  // one per thread
   NeighbourScratch& scratch(int thread) { return scratch_[thread]; }
+  // every thread's scratch sized for the queries of a grid just built (before the loops that use it)
+  void reserve_scratch(const CellGrid& grid);
   void* ctx_ = nullptr;
 };
 

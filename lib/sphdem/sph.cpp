@@ -215,6 +215,7 @@ void Solver::build_fluid_pack() {
   };
   clip_grid(p.grid);
   p.grid.build_with(nc0, pos_of, range, p.order, 2, nt);
+  reserve_scratch(p.grid);  // (an upper bound: the dry walls leave the grid below)
   // Walls with no fluid slot in the cells within reach have nothing to extrapolate from and are
   // within no fluid particle's reach (the same cells, seen from the fluid): they leave the pack
   // before its fields are allocated (in a dam break most of the tank is dry: at dx = 0.013 m

@@ -1,0 +1,202 @@
+// c218: an allocation that fails in the middle of a step (std::bad_alloc anywhere in the library,
+// also inside its parallel regions) reaches the host as SPHDEM_ERR_MEMORY, with the state of before
+// the step restored bit for bit (positions, velocities, densities, time), the solver marked failed
+// (a further step is refused, naming the failure) and the state still readable and writable to a
+// file. The test replaces the global operator new: armed, it fails exactly the K-th allocation
+// from then on, for every K up to the first that the step does not reach. Scene: the column of
+// physics.md §4 with walls, grains in contact with friction, coupled both ways.
+#include <atomic>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <new>
+#include <string>
+#include <vector>
+
+#include "common/scenes.hpp"
+#include "core/cmocka_cxx.hpp"
+
+namespace {
+std::atomic<long> g_countdown{-1};  // < 0: no failure armed
+std::atomic<long> g_failed{0};
+void* counted(std::size_t n, std::size_t align) {
+  if (g_countdown.load(std::memory_order_relaxed) >= 0 && g_countdown.fetch_sub(1) == 0) {
+    g_failed.fetch_add(1);
+    throw std::bad_alloc();
+  }
+  if (n == 0) n = 1;
+  void* p = nullptr;
+  if (align <= alignof(std::max_align_t)) p = std::malloc(n);
+  else if (posix_memalign(&p, align, n) != 0) p = nullptr;
+  if (!p) throw std::bad_alloc();
+  return p;
+}
+}  // namespace
+
+void* operator new(std::size_t n) { return counted(n, 0); }
+void* operator new[](std::size_t n) { return counted(n, 0); }
+void* operator new(std::size_t n, std::align_val_t a) { return counted(n, static_cast<std::size_t>(a)); }
+void* operator new[](std::size_t n, std::align_val_t a) { return counted(n, static_cast<std::size_t>(a)); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+
+namespace {
+
+sphdem_solver* make_scene(int threads) {
+  scenes::Column c;
+  sphdem_solver* s =
+      scenes::column_box(c, "(fluid viscosity gravity walls grains contacts friction coupling drag twoWay)");
+  const double D = c.L / c.NX;
+  SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/grainProperties/rho", 2500.0));
+  SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/physicsProperties/contacts/stiffness", 1e-3));
+  SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/physicsProperties/contacts/friction/coefficient", 0.5));
+  SPHDEM_CHECK(s, sphdem_param_set_int(s, "system/sphSchemes/parallel/threads", threads));
+  const double flo[3] = {0, 0, 0}, fhi[3] = {c.L, c.L, c.H};
+  scenes::Lattice f = scenes::fluid_box(flo, fhi, D, c.rho0, c.cs, true);
+  scenes::Lattice w = scenes::wall_layers(flo, fhi, D, 0.0, 4, true, c.rho0);
+  std::vector<double> xg, vg, dg;
+  for (int j = 0; j < 4; ++j)
+    for (int i = 0; i < 8; ++i) {  // pairs overlapping along x, some across the periodic face
+      xg.insert(xg.end(), {std::fmod(i * 0.95e-4 + j * 1e-3 + 3.9e-3, c.L), (j + 0.5) * c.L / 4, 0.003});
+      vg.insert(vg.end(), {0.01 * (i % 3), 0.0, -0.005});
+      dg.push_back(1e-4);
+    }
+  SPHDEM_CHECK(s, sphdem_fluid_add(s, (int64_t)f.m.size(), f.x.data(), nullptr, f.m.data(), f.rho.data(), nullptr));
+  SPHDEM_CHECK(s, sphdem_walls_add(s, (int64_t)w.m.size(), w.x.data(), w.m.data(), nullptr, nullptr));
+  SPHDEM_CHECK(s, sphdem_grains_add(s, (int64_t)dg.size(), xg.data(), vg.data(), dg.data(), nullptr, nullptr));
+  SPHDEM_CHECK(s, sphdem_initialize(s));
+  return s;
+}
+
+struct Snapshot {
+  std::vector<double> fx, fv, frho, gx, gv, gw;
+  double t = 0;
+};
+Snapshot snap(sphdem_solver* s) {
+  Snapshot o;
+  o.fx = scenes::field(s, SPHDEM_PHASE_FLUID, "position");
+  o.fv = scenes::field(s, SPHDEM_PHASE_FLUID, "velocity");
+  o.frho = scenes::field(s, SPHDEM_PHASE_FLUID, "density");
+  o.gx = scenes::field(s, SPHDEM_PHASE_GRAIN, "position");
+  o.gv = scenes::field(s, SPHDEM_PHASE_GRAIN, "velocity");
+  o.gw = scenes::field(s, SPHDEM_PHASE_GRAIN, "contactForce");
+  SPHDEM_CHECK(s, sphdem_time(s, &o.t));
+  return o;
+}
+bool same(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+
+// Fails the K-th allocation of the step after 'presteps' good steps, for K = 1, 2, ... until the
+// step completes; returns the number of failing K tried.
+// cluster: after the good steps the host moves the grains into a dense block (each touching up to
+// six others), so that the step's contact list is rebuilt several times as long as the last one.
+// squeeze: the host moves the fluid particles to 0.4 of their heights, so that each has about 2.5
+// times as many neighbours (the neighbour scratch and the packs grow in the step).
+int sweep(int threads, int presteps, bool cluster = false, bool squeeze = false) {
+  int tried = 0, untouched = 0, restored = 0, coped = 0;
+  for (long K = 1;; ++K) {
+    sphdem_solver* s = make_scene(threads);
+    for (int k = 0; k < presteps; ++k) SPHDEM_CHECK(s, sphdem_step_once(s, 0, nullptr));
+    if (cluster) {
+      std::vector<double> x;
+      for (int k = 0; k < 2; ++k)
+        for (int j = 0; j < 4; ++j)
+          for (int i = 0; i < 4; ++i) x.insert(x.end(), {1e-3 + i * 0.95e-4, 1e-3 + j * 0.95e-4, 3e-3 + k * 0.95e-4});
+      SPHDEM_CHECK(s, sphdem_field_set(s, SPHDEM_PHASE_GRAIN, "position", x.data(), (int64_t)x.size()));
+    }
+    if (squeeze) {
+      std::vector<double> x = scenes::field(s, SPHDEM_PHASE_FLUID, "position");
+      for (std::size_t k = 2; k < x.size(); k += 3) x[k] *= 0.4;
+      SPHDEM_CHECK(s, sphdem_field_set(s, SPHDEM_PHASE_FLUID, "position", x.data(), (int64_t)x.size()));
+    }
+    const Snapshot before = snap(s);
+    g_failed = 0;
+    g_countdown = K - 1;
+    const int rc = sphdem_step_once(s, 0, nullptr);
+    g_countdown = -1;
+    const std::string msg = sphdem_last_error(s);  // (a later call that succeeds clears it)
+    if (g_failed == 0) {  // the step made fewer than K allocations
+      assert_int_equal(rc, SPHDEM_OK);
+      std::printf("  %d thread(s), step %d: %ld allocation(s) in the step, each made to fail in turn: %d before the "
+                  "state changed, %d after it (restored), %d without a failure (a fallback)\n",
+                  threads, presteps + 1, K - 1, untouched, restored, coped);
+      sphdem_destroy(&s);
+      assert_true(restored > 0);
+      return tried;
+    }
+    ++tried;
+    if (rc == SPHDEM_OK) {  // (a nothrow allocation with a fallback, as std::stable_sort's buffer)
+      ++coped;
+      sphdem_destroy(&s);
+      continue;
+    }
+    if (rc != SPHDEM_ERR_MEMORY || K == 1) std::printf("  K = %ld: rc %d: %s\n", K, rc, msg.c_str());
+    assert_int_equal(rc, SPHDEM_ERR_MEMORY);
+    const Snapshot after = snap(s);
+    if (!(same(before.fx, after.fx) && same(before.fv, after.fv) && same(before.frho, after.frho) &&
+          same(before.gx, after.gx) && same(before.gv, after.gv) && same(before.gw, after.gw) && before.t == after.t))
+      std::printf("K = %ld: the state before the step was not restored (%s)\n", K, msg.c_str());
+    assert_true(same(before.fx, after.fx));
+    assert_true(same(before.fv, after.fv));
+    assert_true(same(before.frho, after.frho));
+    assert_true(same(before.gx, after.gx));
+    assert_true(same(before.gv, after.gv));
+    assert_true(same(before.gw, after.gw));
+    assert_true(before.t == after.t);
+    assert_true(msg.find("out of memory in step " + std::to_string(presteps + 1)) != std::string::npos);
+    if (msg.find("before it changed the state: the step can be tried again") != std::string::npos) {
+      // (failed before the step had begun: the solver goes on)
+      ++untouched;
+      SPHDEM_CHECK(s, sphdem_step_once(s, 0, nullptr));
+    } else {
+      // failed: a further step is refused, and the failure says why
+      if (restored == 0 || msg.find("the state before the step was restored") == std::string::npos)
+        std::printf("  K = %ld: %s\n", K, msg.c_str());
+      assert_true(msg.find("the state before the step was restored") != std::string::npos);
+      ++restored;
+      const int rc2 = sphdem_step_once(s, 0, nullptr);
+      assert_int_equal(rc2, SPHDEM_ERR_FAILED);
+      char why[512];
+      int64_t needed = 0;
+      SPHDEM_CHECK(s, sphdem_info_string(s, "failure", why, sizeof why, &needed));
+      assert_true(msg == why);
+    }
+    // the last good state can still be written
+    const std::string file = "c218_state.h5";
+    assert_int_equal(sphdem_write(s, file.c_str()), SPHDEM_OK);
+    std::remove(file.c_str());
+    std::remove("c218_state.xdmf");
+    sphdem_destroy(&s);
+  }
+}
+
+void test_first_step(void**) {
+  const int n1 = sweep(1, 0), n2 = sweep(2, 0);
+  assert_true(n1 > 10);  // (the first step allocates the guard's backup and the lists' scratch)
+  assert_true(n2 > 10);
+}
+void test_more_fluid_neighbours(void**) {
+  const int n1 = sweep(1, 5, false, true), n2 = sweep(2, 5, false, true);
+  assert_true(n1 > 0);
+  assert_true(n2 > 0);
+}
+void test_longer_contact_list(void**) {
+  const int n1 = sweep(1, 5, true), n2 = sweep(2, 5, true);
+  assert_true(n1 > 0);
+  assert_true(n2 > 0);
+}
+
+}  // namespace
+
+int main() {
+  const CMUnitTest tests[] = {cmocka_unit_test(test_first_step), cmocka_unit_test(test_longer_contact_list),
+                              cmocka_unit_test(test_more_fluid_neighbours)};
+  return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
