@@ -552,12 +552,15 @@ void Solver::springs_to_hist() {
   const std::int64_t n = static_cast<std::int64_t>(gr_.size());
   const int nt = resolve_threads(mdl_.threads);
   gr_.hist.resize(static_cast<std::size_t>(n));
+  RegionFailure fail;  // (each grain's view grows; the list keeps the springs if it fails)
 #pragma omp parallel for schedule(static) num_threads(threads_for(n, nt))
-  for (std::int64_t i = 0; i < n; ++i) {
-    std::vector<ContactHistory>& h = gr_.hist[i];
-    h.clear();
-    each_hot_spring(i, [&h](const ContactHistory& e) { h.push_back(e); });
-  }
+  for (std::int64_t i = 0; i < n; ++i)
+    fail.run([&] {
+      std::vector<ContactHistory>& h = gr_.hist[i];
+      h.clear();
+      each_hot_spring(i, [&h](const ContactHistory& e) { h.push_back(e); });
+    });
+  fail.rethrow();
   hist_mirrored_ = true;
 }
 

@@ -95,6 +95,14 @@ bool same(const std::vector<double>& a, const std::vector<double>& b) {
 
 // Fails the K-th allocation of the step after 'presteps' good steps, for K = 1, 2, ... until the
 // step completes; returns the number of failing K tried.
+void to_cluster(sphdem_solver* s) {
+  std::vector<double> x;
+  for (int k = 0; k < 2; ++k)
+    for (int j = 0; j < 4; ++j)
+      for (int i = 0; i < 4; ++i) x.insert(x.end(), {1e-3 + i * 0.95e-4, 1e-3 + j * 0.95e-4, 3e-3 + k * 0.95e-4});
+  SPHDEM_CHECK(s, sphdem_field_set(s, SPHDEM_PHASE_GRAIN, "position", x.data(), (int64_t)x.size()));
+}
+
 // cluster: after the good steps the host moves the grains into a dense block (each touching up to
 // six others), so that the step's contact list is rebuilt several times as long as the last one.
 // squeeze: the host moves the fluid particles to 0.4 of their heights, so that each has about 2.5
@@ -104,13 +112,7 @@ int sweep(int threads, int presteps, bool cluster = false, bool squeeze = false)
   for (long K = 1;; ++K) {
     sphdem_solver* s = make_scene(threads);
     for (int k = 0; k < presteps; ++k) SPHDEM_CHECK(s, sphdem_step_once(s, 0, nullptr));
-    if (cluster) {
-      std::vector<double> x;
-      for (int k = 0; k < 2; ++k)
-        for (int j = 0; j < 4; ++j)
-          for (int i = 0; i < 4; ++i) x.insert(x.end(), {1e-3 + i * 0.95e-4, 1e-3 + j * 0.95e-4, 3e-3 + k * 0.95e-4});
-      SPHDEM_CHECK(s, sphdem_field_set(s, SPHDEM_PHASE_GRAIN, "position", x.data(), (int64_t)x.size()));
-    }
+    if (cluster) to_cluster(s);
     if (squeeze) {
       std::vector<double> x = scenes::field(s, SPHDEM_PHASE_FLUID, "position");
       for (std::size_t k = 2; k < x.size(); k += 3) x[k] *= 0.4;
@@ -177,6 +179,56 @@ int sweep(int threads, int presteps, bool cluster = false, bool squeeze = false)
   }
 }
 
+// A write that fails part-way (each of its allocations in turn, the grains' springs mirrored from
+// the contact list in a parallel loop among them, after the grains were moved into more contacts) returns SPHDEM_ERR_MEMORY, leaves the file
+// written before it as it was (the write goes to a temporary name first), and the next write
+// succeeds.
+void test_write(void**) {
+  const std::string file = "c218_write.h5";
+  int failed = 0, replaced = 0;
+  for (long K = 1;; ++K) {
+    sphdem_solver* s = make_scene(2);
+    for (int k = 0; k < 5; ++k) SPHDEM_CHECK(s, sphdem_step_once(s, 0, nullptr));
+    SPHDEM_CHECK(s, sphdem_write(s, file.c_str()));
+    const Snapshot at_write = snap(s);
+    to_cluster(s);  // (more springs per grain than the grains' views held at the first write)
+    SPHDEM_CHECK(s, sphdem_step_once(s, 0, nullptr));  // (the springs are then the list's again)
+    const Snapshot now = snap(s);
+    g_failed = 0;
+    g_countdown = K - 1;
+    const int rc = sphdem_write(s, file.c_str());
+    g_countdown = -1;
+    if (g_failed == 0) {
+      assert_int_equal(rc, SPHDEM_OK);
+      std::printf("  write: %ld allocation(s), each made to fail in turn: %d write(s) refused, the earlier file left "
+                  "whole by %d, the new one whole (the failure after it was in place) by %d\n",
+                  K - 1, failed, failed - replaced, replaced);
+      sphdem_destroy(&s);
+      break;
+    }
+    if (rc != SPHDEM_OK) {
+      ++failed;
+      assert_int_equal(rc, SPHDEM_ERR_MEMORY);
+      // the file is whole: a new solver reads it back as it was written before, or (a failure
+      // after the file was in place, writing the XDMF beside it) as it is now
+      sphdem_solver* r = scenes::column_box(scenes::Column{}, "(fluid viscosity gravity walls grains contacts friction coupling drag twoWay)");
+      SPHDEM_CHECK(r, sphdem_param_set_real(r, "constant/grainProperties/rho", 2500.0));
+      SPHDEM_CHECK(r, sphdem_particles_read(r, file.c_str()));
+      const std::vector<double> fx = scenes::field(r, SPHDEM_PHASE_FLUID, "position");
+      const std::vector<double> gx = scenes::field(r, SPHDEM_PHASE_GRAIN, "position");
+      const bool earlier = same(fx, at_write.fx) && same(gx, at_write.gx), later = same(fx, now.fx) && same(gx, now.gx);
+      if (!earlier) ++replaced;
+      assert_true(earlier || later);
+      sphdem_destroy(&r);
+      SPHDEM_CHECK(s, sphdem_write(s, file.c_str()));  // (and the solver writes again)
+    }
+    sphdem_destroy(&s);
+  }
+  assert_true(failed > 0);
+  std::remove(file.c_str());
+  std::remove("c218_write.xdmf");
+}
+
 void test_first_step(void**) {
   const int n1 = sweep(1, 0), n2 = sweep(2, 0);
   assert_true(n1 > 10);  // (the first step allocates the guard's backup and the lists' scratch)
@@ -197,6 +249,6 @@ void test_longer_contact_list(void**) {
 
 int main() {
   const CMUnitTest tests[] = {cmocka_unit_test(test_first_step), cmocka_unit_test(test_longer_contact_list),
-                              cmocka_unit_test(test_more_fluid_neighbours)};
+                              cmocka_unit_test(test_more_fluid_neighbours), cmocka_unit_test(test_write)};
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
