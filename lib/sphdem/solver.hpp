@@ -299,6 +299,9 @@ class Solver {
     big_vector<std::int32_t> order;
     CellGrid grid;
     double hmax = 0;
+    // smoothingLength constant with every slot's mass the same, bit for bit (set at each build; 0
+    // otherwise): the pair loops take m_b out of their sums instead of loading it per neighbour
+    double m_uniform = 0;
     // Reuse across steps (neighbourSkin): the candidates, slots, grid and masks built at generation
     // built_gen with cut-offs 2h + skin serve while the solver's fluid_gen_ is unchanged and
     // 2 (drift + dh) < skin; a step that reuses them ('reused') refreshes the slots' fields only,

@@ -319,6 +319,13 @@ void Solver::build_fluid_pack() {
   release(p.grid.cell_of);
   // room for the filters' masks of each query of the two recorded passes: the blocks of the cell
   // ranges it visits, then offsets (exact sizes: the buffers are a part of the peak memory)
+  p.m_uniform = 0;
+  if (uh && nc > 0) {
+    const double m0 = p.m[0];
+    bool same = true;
+    for (std::size_t s = 1; s < nc && same; ++s) same = p.m[s] == m0;
+    if (same) p.m_uniform = m0;
+  }
   ++p.epoch;  // the masks recorded before this pack do not describe its slots
   auto mask_offsets = [&](std::int64_t count, auto slot_of, std::vector<std::int64_t>& at, big_vector<std::uint8_t>& buf) {
     at.resize(static_cast<std::size_t>(count) + 1);
@@ -516,7 +523,8 @@ void Solver::stage_walls_pressure() { wall_extrapolate(true); }
 namespace {
 // UH: one smoothing length h_u for every particle (smoothingLength constant): Omega = 1, no grad-h
 // sum, one cut-off.
-template <class K, bool UH>
+// UM (with UH only): every slot's mass is p.m_uniform, taken out of the sum.
+template <class K, bool UH, bool UM = false>
 void continuity_loop(Solver& S, const int nt, const double dt, const double h_u) {
   auto& p = S.fp_;
   const double ih_u = 1.0 / h_u, h4_u = filter_cut2(h_u, p.skin);
@@ -575,9 +583,10 @@ void continuity_loop(Solver& S, const int nt, const double dt, const double h_u)
           const std::int32_t k = idx[q];
           const double dx = xa - X[k], dy = ya - Y[k], dz = za - Z[k];
           const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-          dr += M[k] * ((vxa - VX[k]) * dx + (vya - VY[k]) * dy + (vza - VZ[k]) * dz) * K::F_ih(r, iha);
+          const double vr = (vxa - VX[k]) * dx + (vya - VY[k]) * dy + (vza - VZ[k]) * dz;
+          dr += UM ? vr * K::F_ih(r, iha) : M[k] * vr * K::F_ih(r, iha);
         }
-        fl.drho[a] = dr;  // (Omega stays 1)
+        fl.drho[a] = UM ? p.m_uniform * dr : dr;  // (Omega stays 1)
       } else {
         double sum = 0;
 #pragma omp simd reduction(+ : sum, dr)
@@ -609,7 +618,10 @@ void Solver::stage_fluid_continuity() {
   const bool wc2 = mdl_.kernel == KernelType::WendlandC2;
   const double hu = mdl_.h_uniform;
   if (mdl_.h_const) {
-    if (wc2) continuity_loop<WendlandC2, true>(*this, nt, dt_pending_, hu);
+    const bool um = fp_.m_uniform > 0;
+    if (wc2 && um) continuity_loop<WendlandC2, true, true>(*this, nt, dt_pending_, hu);
+    else if (wc2) continuity_loop<WendlandC2, true>(*this, nt, dt_pending_, hu);
+    else if (um) continuity_loop<CubicSpline, true, true>(*this, nt, dt_pending_, hu);
     else continuity_loop<CubicSpline, true>(*this, nt, dt_pending_, hu);
   } else {
     if (wc2) continuity_loop<WendlandC2, false>(*this, nt, dt_pending_, 1.0);
@@ -630,10 +642,11 @@ struct PairParams {
 
 // UH: one smoothing length h_u (smoothingLength constant): the two kernel gradients of a pair are
 // one, Omega = 1.
-template <class K, VK V, bool AV, bool UH>
+// UM (with UH only): every slot's mass is p.m_uniform.
+template <class K, VK V, bool AV, bool UH, bool UM = false>
 void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum, const double h_u) {
   auto& p = S.fp_;
-  const double ih_u = 1.0 / h_u, h4_u = 4.0 * h_u * h_u;
+  const double ih_u = 1.0 / h_u, h4_u = 4.0 * h_u * h_u, m_u = p.m_uniform;
   FluidSet& fl = S.fluid_mut();
   const std::int64_t n = static_cast<std::int64_t>(fl.size());
   const bool keep_pv = !fl.a_pv.empty(), geps = !fl.grad_eps.empty();
@@ -685,7 +698,7 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum, con
         const double Fa = K::F_ih(r, iha), Fb = UH ? Fa : K::F_ih(r, IH[k]);
         const double iob = UH ? 1.0 : IOM[k], hb = UH ? h_u : H[k];
         nn += (r2 < ha4) ? 1 : 0;
-        const double mb = M[k];
+        const double mb = UM ? m_u : M[k];
         const double dvx = vxa - VX[k], dvy = vya - VY[k], dvz = vza - VZ[k];
         const double vdotr = dvx * dx + dvy * dy + dvz * dz;
         // pressure: -m_b [P_a/(Om_a rho_a^2) F_a + P_b/(Om_b rho_b^2) F_b] r_ab
@@ -736,19 +749,19 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum, con
   nsum = static_cast<double>(neigh);
 }
 
-template <class K, bool UH>
+template <class K, bool UH, bool UM = false>
 void dispatch_visc(Solver& S, const Model& m, const Effects& e, const PairParams& pp, int nt, double& ns) {
   const bool av = e.artificialViscosity && m.alpha_art > 0;
   const double hu = UH ? m.h_uniform : 1.0;
   if (!e.viscosity) {
-    if (av) force_loop<K, VK::None, true, UH>(S, pp, nt, ns, hu);
-    else force_loop<K, VK::None, false, UH>(S, pp, nt, ns, hu);
+    if (av) force_loop<K, VK::None, true, UH, UM>(S, pp, nt, ns, hu);
+    else force_loop<K, VK::None, false, UH, UM>(S, pp, nt, ns, hu);
   } else if (m.visc == ViscModel::Morris) {
-    if (av) force_loop<K, VK::Morris, true, UH>(S, pp, nt, ns, hu);
-    else force_loop<K, VK::Morris, false, UH>(S, pp, nt, ns, hu);
+    if (av) force_loop<K, VK::Morris, true, UH, UM>(S, pp, nt, ns, hu);
+    else force_loop<K, VK::Morris, false, UH, UM>(S, pp, nt, ns, hu);
   } else {
-    if (av) force_loop<K, VK::Monaghan, true, UH>(S, pp, nt, ns, hu);
-    else force_loop<K, VK::Monaghan, false, UH>(S, pp, nt, ns, hu);
+    if (av) force_loop<K, VK::Monaghan, true, UH, UM>(S, pp, nt, ns, hu);
+    else force_loop<K, VK::Monaghan, false, UH, UM>(S, pp, nt, ns, hu);
   }
 }
 }  // namespace
@@ -763,7 +776,9 @@ void Solver::stage_fluid_forces() {
   pp.mu10 = 10.0 * mdl_.mu / mdl_.cs;
   const bool wc2 = mdl_.kernel == KernelType::WendlandC2;
   if (mdl_.h_const) {
-    if (wc2) dispatch_visc<WendlandC2, true>(*this, mdl_, eff_, pp, nt, neighbour_sum_);
+    // (the uniform-mass loops for the Wendland kernel only, the one the matching configurations use)
+    if (wc2 && fp_.m_uniform > 0) dispatch_visc<WendlandC2, true, true>(*this, mdl_, eff_, pp, nt, neighbour_sum_);
+    else if (wc2) dispatch_visc<WendlandC2, true>(*this, mdl_, eff_, pp, nt, neighbour_sum_);
     else dispatch_visc<CubicSpline, true>(*this, mdl_, eff_, pp, nt, neighbour_sum_);
   } else {
     if (wc2) dispatch_visc<WendlandC2, false>(*this, mdl_, eff_, pp, nt, neighbour_sum_);
