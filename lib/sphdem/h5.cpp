@@ -161,13 +161,16 @@ void fsync_path(const std::string& path) {
 
 void atomic_replace(const std::string& tmp, const std::string& path) {
   fsync_path(tmp);
+  // (the directory's name before the rename: nothing after it allocates, so that the file in place
+  // and the call's result agree)
+  const auto slash = path.rfind('/');
+  const std::string dir = slash == std::string::npos ? std::string(".") : path.substr(0, slash + 1);
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
     const std::string e = std::strerror(errno);
     std::remove(tmp.c_str());
     throw Error(Status::SPHDEM_ERR_IO, path + ": cannot move the finished file into place: " + e);
   }
-  const auto slash = path.rfind('/');
-  fsync_path(slash == std::string::npos ? "." : path.substr(0, slash + 1));
+  fsync_path(dir);
 }
 
 }  // namespace sphdem

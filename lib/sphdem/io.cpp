@@ -43,10 +43,9 @@ std::string base_of(const std::string& path) {
   return slash == std::string::npos ? path : path.substr(slash + 1);
 }
 
-void write_xdmf(const std::string& h5path, double t, std::size_t nf, std::size_t nw, std::size_t ng,
-                bool has_eps, bool grains_cpl) {
-  const std::string xpath = stem_of(h5path) + ".xdmf";
-  const std::string tmp = xpath + ".tmp";
+// The XDMF file's text for the HDF5 file h5path (written beside it, stem_of(h5path) + ".xdmf").
+std::string xdmf_text(const std::string& h5path, double t, std::size_t nf, std::size_t nw, std::size_t ng,
+                      bool has_eps, bool grains_cpl) {
   const std::string h5 = base_of(h5path);
   std::ostringstream o;
   o.precision(17);
@@ -73,9 +72,7 @@ void write_xdmf(const std::string& h5path, double t, std::size_t nf, std::size_t
   if (grains_cpl) gf.push_back({"porosity", 1});
   grid("grains", "grains", ng, gf);
   o << "</Domain>\n</Xdmf>\n";
-  const std::string text = o.str();
-  write_file_bytes(tmp, text.data(), text.size());
-  atomic_replace(tmp, xpath);
+  return o.str();
 }
 }  // namespace
 
@@ -210,9 +207,24 @@ void Solver::write(const std::string& path) const {
       f.close();
     }
   }
+  // both files to their temporary names first, then renamed into place: a failure before the
+  // renames (memory, disk) leaves the earlier pair as it was
+  const std::string text = xdmf_text(path, t_, fl_.size(), wl_.size(), gr_.size(), !fl_.eps.empty(), !gr_.eps.empty());
+  const std::string xpath = stem_of(path) + ".xdmf", xtmp = xpath + ".tmp";
   write_file_bytes(tmp, image.data(), image.size());
-  atomic_replace(tmp, path);
-  write_xdmf(path, t_, fl_.size(), wl_.size(), gr_.size(), !fl_.eps.empty(), !gr_.eps.empty());
+  try {
+    write_file_bytes(xtmp, text.data(), text.size());
+  } catch (...) {
+    std::remove(tmp.c_str());
+    throw;
+  }
+  try {
+    atomic_replace(tmp, path);
+  } catch (...) {
+    std::remove(xtmp.c_str());
+    throw;
+  }
+  atomic_replace(xtmp, xpath);
 }
 
 namespace {

@@ -4,7 +4,8 @@
 // (a further step is refused, naming the failure) and the state still readable and writable to a
 // file. The test replaces the global operator new: armed, it fails exactly the K-th allocation
 // from then on, for every K up to the first that the step does not reach. Scene: the column of
-// physics.md §4 with walls, grains in contact with friction, coupled both ways.
+// physics.md §4 with walls, grains in contact with friction, coupled both ways. A write that runs
+// out of memory leaves the file written before it as it was.
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
@@ -180,12 +181,13 @@ int sweep(int threads, int presteps, bool cluster = false, bool squeeze = false)
 }
 
 // A write that fails part-way (each of its allocations in turn, the grains' springs mirrored from
-// the contact list in a parallel loop among them, after the grains were moved into more contacts) returns SPHDEM_ERR_MEMORY, leaves the file
-// written before it as it was (the write goes to a temporary name first), and the next write
+// the contact list in a parallel loop among them, after the grains were moved into more
+// contacts) returns SPHDEM_ERR_MEMORY, leaves the file written before it as it was (the HDF5 and
+// XDMF files go to temporary names and are renamed once both are written), and the next write
 // succeeds.
 void test_write(void**) {
   const std::string file = "c218_write.h5";
-  int failed = 0, replaced = 0;
+  int failed = 0;
   for (long K = 1;; ++K) {
     sphdem_solver* s = make_scene(2);
     for (int k = 0; k < 5; ++k) SPHDEM_CHECK(s, sphdem_step_once(s, 0, nullptr));
@@ -193,32 +195,33 @@ void test_write(void**) {
     const Snapshot at_write = snap(s);
     to_cluster(s);  // (more springs per grain than the grains' views held at the first write)
     SPHDEM_CHECK(s, sphdem_step_once(s, 0, nullptr));  // (the springs are then the list's again)
-    const Snapshot now = snap(s);
+    const Snapshot now = snap(s);  // (what a refused write must not have put on disk)
     g_failed = 0;
     g_countdown = K - 1;
     const int rc = sphdem_write(s, file.c_str());
     g_countdown = -1;
     if (g_failed == 0) {
       assert_int_equal(rc, SPHDEM_OK);
-      std::printf("  write: %ld allocation(s), each made to fail in turn: %d write(s) refused, the earlier file left "
-                  "whole by %d, the new one whole (the failure after it was in place) by %d\n",
-                  K - 1, failed, failed - replaced, replaced);
+      std::printf("  write: %ld allocation(s), each made to fail in turn: %d write(s) refused, each leaving the "
+                  "earlier file as it was\n",
+                  K - 1, failed);
       sphdem_destroy(&s);
       break;
     }
     if (rc != SPHDEM_OK) {
       ++failed;
       assert_int_equal(rc, SPHDEM_ERR_MEMORY);
-      // the file is whole: a new solver reads it back as it was written before, or (a failure
-      // after the file was in place, writing the XDMF beside it) as it is now
+      // the earlier file is as it was: a new solver reads it back as it was written (both files
+      // go to temporary names first and are renamed only once both are written)
       sphdem_solver* r = scenes::column_box(scenes::Column{}, "(fluid viscosity gravity walls grains contacts friction coupling drag twoWay)");
       SPHDEM_CHECK(r, sphdem_param_set_real(r, "constant/grainProperties/rho", 2500.0));
       SPHDEM_CHECK(r, sphdem_particles_read(r, file.c_str()));
       const std::vector<double> fx = scenes::field(r, SPHDEM_PHASE_FLUID, "position");
       const std::vector<double> gx = scenes::field(r, SPHDEM_PHASE_GRAIN, "position");
-      const bool earlier = same(fx, at_write.fx) && same(gx, at_write.gx), later = same(fx, now.fx) && same(gx, now.gx);
-      if (!earlier) ++replaced;
-      assert_true(earlier || later);
+      const bool earlier = same(fx, at_write.fx) && same(gx, at_write.gx);
+      if (!earlier && same(fx, now.fx) && same(gx, now.gx))
+        std::printf("  K = %ld: the write was refused, but the file on disk is the new one\n", K);
+      assert_true(earlier);
       sphdem_destroy(&r);
       SPHDEM_CHECK(s, sphdem_write(s, file.c_str()));  // (and the solver writes again)
     }
