@@ -891,6 +891,7 @@ double Solver::step_once(double dt) {
     m << (oom ? "out of memory" : "internal error (" + std::string(e.what()) + ")") << " in step " << step_no
       << " (t = " << t_start << ")";
     if (!touched) {  // (in the guard's backup: the state is as it was)
+      backup_.springs_pending = false;  // (the list's springs were not taken over: that is the kick's)
       m << ", before it changed the state: the step can be tried again";
       throw Error(oom ? Status::SPHDEM_ERR_MEMORY : Status::SPHDEM_ERR_INTERNAL, m.str());
     }
