@@ -1037,31 +1037,45 @@ namespace {
 // v[i] = v[order[i]] through a scratch vector (which may be longer than v and keeps its length);
 // the result is copied back, so v keeps its buffer.
 template <class T, class Order>
-void permute_via(std::vector<T>& v, const Order& order, std::vector<T>& scratch) {
+void permute_via(std::vector<T>& v, const Order& order, std::vector<T>& scratch, int nt) {
   if (v.empty()) return;
   if (scratch.size() < v.size()) scratch.resize(v.size());
-  const std::size_t n = order.size();
-  for (std::size_t i = 0; i < n; ++i) scratch[i] = v[order[i]];
-  std::copy(scratch.begin(), scratch.begin() + static_cast<std::ptrdiff_t>(n), v.begin());
+  const std::int64_t n = static_cast<std::int64_t>(order.size());
+  T* __restrict s = scratch.data();
+  T* __restrict w = v.data();
+#pragma omp parallel num_threads(threads_for(n, nt))
+  {
+#pragma omp for schedule(static)
+    for (std::int64_t i = 0; i < n; ++i) s[i] = w[order[i]];
+#pragma omp for schedule(static)
+    for (std::int64_t i = 0; i < n; ++i) w[i] = s[i];
+  }
 }
 // The same for vectors, one component at a time through a scalar scratch (the fluid's re-sort
 // borrows the pack's arrays, which hold no vectors).
 template <class Order>
-void permute_via_components(std::vector<Vec3>& v, const Order& order, std::vector<double>& scratch) {
+void permute_via_components(std::vector<Vec3>& v, const Order& order, std::vector<double>& scratch, int nt) {
   if (v.empty()) return;
   if (scratch.size() < v.size()) scratch.resize(v.size());
-  const std::size_t n = order.size();
+  const std::int64_t n = static_cast<std::int64_t>(order.size());
+  double* __restrict s = scratch.data();
+  double* __restrict w = vec_data(v);
+#pragma omp parallel num_threads(threads_for(n, nt))
   for (int d = 0; d < 3; ++d) {
-    for (std::size_t i = 0; i < n; ++i) scratch[i] = v[order[i]][d];
-    for (std::size_t i = 0; i < n; ++i) v[i][d] = scratch[i];
+#pragma omp for schedule(static)
+    for (std::int64_t i = 0; i < n; ++i) s[i] = w[3 * static_cast<std::int64_t>(order[i]) + d];
+#pragma omp for schedule(static)
+    for (std::int64_t i = 0; i < n; ++i) w[3 * i + d] = s[i];
   }
 }
 // The same into a new buffer (the elements are moved: the grains' spring lists are not copied).
 template <class T>
-void permute(std::vector<T>& v, const std::vector<std::int32_t>& order) {
+void permute(std::vector<T>& v, const std::vector<std::int32_t>& order, int nt) {
   if (v.empty()) return;
   std::vector<T> tmp(order.size());
-  for (std::size_t i = 0; i < order.size(); ++i) tmp[i] = std::move(v[order[i]]);
+  const std::int64_t n = static_cast<std::int64_t>(order.size());
+#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt))
+  for (std::int64_t i = 0; i < n; ++i) tmp[i] = std::move(v[order[i]]);
   v.swap(tmp);
 }
 }  // namespace
@@ -1132,6 +1146,7 @@ bool morton_order(const std::vector<Vec3>& x, double cell, std::vector<std::int3
 
 void Solver::sort_particles() {
   ScopedTimer tm(prof_["sort"]);
+  const int nt = resolve_threads(mdl_.threads);
   complete_backup(false);  // (the fluid's permutation is kept below instead of its ids and masses)
   // Cell key from the current state only (so a restart sorts identically).
   if (!fl_.x.empty()) {
@@ -1153,13 +1168,13 @@ void Solver::sort_particles() {
       backup_.fl_order.assign(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(fl_.size()));
       backup_.fl_sorted = true;
     }
-    permute_via(fl_.id, order, p.cmask_at);
+    permute_via(fl_.id, order, p.cmask_at, nt);
     std::vector<double>& sd = p.pterm;  // (not p.h, p.ih: smoothingLength constant leaves them empty)
-    permute_via_components(fl_.x, order, sd); permute_via_components(fl_.v, order, sd); permute_via_components(fl_.a, order, sd);
-    permute_via(fl_.m, order, sd); permute_via(fl_.rho, order, sd); permute_via(fl_.drho, order, sd);
-    permute_via(fl_.h, order, sd); permute_via(fl_.omega, order, sd);
-    permute_via(fl_.eps, order, sd); permute_via_components(fl_.grad_eps, order, sd); permute_via_components(fl_.a_pv, order, sd);
-    permute_via_components(fl_.f_ext, order, sd); permute_via_components(fl_.f_cpl, order, sd);
+    permute_via_components(fl_.x, order, sd, nt); permute_via_components(fl_.v, order, sd, nt); permute_via_components(fl_.a, order, sd, nt);
+    permute_via(fl_.m, order, sd, nt); permute_via(fl_.rho, order, sd, nt); permute_via(fl_.drho, order, sd, nt);
+    permute_via(fl_.h, order, sd, nt); permute_via(fl_.omega, order, sd, nt);
+    permute_via(fl_.eps, order, sd, nt); permute_via_components(fl_.grad_eps, order, sd, nt); permute_via_components(fl_.a_pv, order, sd, nt);
+    permute_via_components(fl_.f_ext, order, sd, nt); permute_via_components(fl_.f_cpl, order, sd, nt);
     release(p.order);  // (scratch: the next pack builds its own)
     release(p.grid.cell_of);
   }
@@ -1176,14 +1191,14 @@ void Solver::sort_particles() {
     std::vector<Vec3>& sv = cl_.r_v3;
     std::vector<double>& sd = gpc_.bx;
     std::vector<Index>& si = cl_.old_pid;
-    permute_via(gr_.id, order, si); permute_via(gr_.x, order, sv); permute_via(gr_.v, order, sv); permute_via(gr_.a, order, sv);
-    permute_via(gr_.d, order, sd); permute_via(gr_.m, order, sd); permute_via(gr_.rho_p, order, sd);
-    permute_via(gr_.f_contact, order, sv); permute_via(gr_.f_fluid, order, sv); permute_via(gr_.f_drag, order, sv);
-    permute_via(gr_.eps, order, sd); permute_via(gr_.f_press, order, sv); permute_via(gr_.shepard, order, sd); permute_via(gr_.uf, order, sv);
-    permute_via(gr_.S, order, sd); permute_via(gr_.t_drag, order, sd); permute_via(gr_.f_ext, order, sv);
-    permute_via(gr_.f_am, order, sv); permute_via(gr_.af, order, sv); permute_via(gr_.f_lift, order, sv);
-    permute_via(gr_.w, order, sv); permute_via(gr_.alpha, order, sv); permute_via(gr_.torque, order, sv);
-    permute(gr_.hist, order);
+    permute_via(gr_.id, order, si, nt); permute_via(gr_.x, order, sv, nt); permute_via(gr_.v, order, sv, nt); permute_via(gr_.a, order, sv, nt);
+    permute_via(gr_.d, order, sd, nt); permute_via(gr_.m, order, sd, nt); permute_via(gr_.rho_p, order, sd, nt);
+    permute_via(gr_.f_contact, order, sv, nt); permute_via(gr_.f_fluid, order, sv, nt); permute_via(gr_.f_drag, order, sv, nt);
+    permute_via(gr_.eps, order, sd, nt); permute_via(gr_.f_press, order, sv, nt); permute_via(gr_.shepard, order, sd, nt); permute_via(gr_.uf, order, sv, nt);
+    permute_via(gr_.S, order, sd, nt); permute_via(gr_.t_drag, order, sd, nt); permute_via(gr_.f_ext, order, sv, nt);
+    permute_via(gr_.f_am, order, sv, nt); permute_via(gr_.af, order, sv, nt); permute_via(gr_.f_lift, order, sv, nt);
+    permute_via(gr_.w, order, sv, nt); permute_via(gr_.alpha, order, sv, nt); permute_via(gr_.torque, order, sv, nt);
+    permute(gr_.hist, order, nt);
     std::vector<Vec3>().swap(sv);  // (scratch: freed, see remap_contact_list)
     std::vector<Index>().swap(si);
     remap_contact_list(order);  // after the permutation: the list's other side is keyed by the new ids
