@@ -1079,6 +1079,15 @@ void Solver::contacts_loop() {
   };
   // one grain's pairs and planes: its entries evaluated here, or (scr) taken from a chunk of them
   // evaluated eight at a time (scratch index: entry - cb)
+  // the force and torque on grain i from its entries of a chunk evaluated eight at a time (scratch
+  // index: entry - cb), in the row's order (zero for an entry not in contact)
+  auto chunk_sums = [&](std::int64_t i, const ContactScratch& scr, std::int32_t cb, Vec3& f, Vec3& tq) {
+    for (std::int32_t c = CST[i], ce = CST[i + 1]; c < ce; ++c) {
+      const std::size_t k = static_cast<std::size_t>(c - cb);
+      f += Vec3(scr.fx[k], scr.fy[k], scr.fz[k]);
+      if constexpr (Rot) tq += Vec3(scr.tix[k], scr.tiy[k], scr.tiz[k]);
+    }
+  };
   auto grain = [&](std::int64_t i, const ContactScratch* scr, std::int32_t cb) {
     const GrainPacked::Slot& own = CS[i];  // natural slots: grain i is slot i
     // a grain that crossed a periodic face since the list was built: its slot (and its partners'
@@ -1141,14 +1150,7 @@ void Solver::contacts_loop() {
     // the partners of this grain's half of the list, then the exact test r < ri + rj
     const std::int32_t* __restrict lst = cl.slot.data();
     if (scr) {
-      // (the arrays in locals: through the closure, every byte stored to SON made the compiler load
-      // all the pointers again)
-      // (the reactions and the springs are in place: the sums on this grain, in the row's order)
-      for (std::int32_t c = CST[i], ce = CST[i + 1]; c < ce; ++c) {
-        const std::size_t k = static_cast<std::size_t>(c - cb);
-        f += Vec3(scr->fx[k], scr->fy[k], scr->fz[k]);  // (zero: no contact)
-        if constexpr (Rot) tq += Vec3(scr->tix[k], scr->tiy[k], scr->tiz[k]);
-      }
+      chunk_sums(i, *scr, cb, f, tq);  // (the reactions and the springs are in place)
     } else
     for (std::int32_t c = cl.start[i], ce = cl.start[i + 1]; c < ce; ++c) {
       // the partners' slots are scattered (the loop waits on memory): ask for those of the entries
@@ -1243,11 +1245,7 @@ void Solver::contacts_loop() {
           continue;
         }
         Vec3 f = Vec3::Zero(), tq = Vec3::Zero();
-        for (std::int32_t c = CST[i], ce = CST[i + 1]; c < ce; ++c) {
-          const std::size_t k = static_cast<std::size_t>(c - cb);
-          f += Vec3(scr.fx[k], scr.fy[k], scr.fz[k]);  // (zero: no contact)
-          if constexpr (Rot) tq += Vec3(scr.tix[k], scr.tiy[k], scr.tiz[k]);
-        }
+        chunk_sums(i, scr, cb, f, tq);
         if constexpr (Fric)
           for (std::size_t q = 0; q < np; ++q) PON[static_cast<std::size_t>(i) * np + q] = 0;
         gr_.f_contact[i] = f;

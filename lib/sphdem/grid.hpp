@@ -94,7 +94,7 @@ class CellGrid {
   // A bound on the candidates one query visits (the fullest cell's slots times the cells within
   // reach), so that the queries' scratch is sized before the parallel loops that use it (an
   // allocation failing inside one could not be reported). (The exact maximum over the cells cost 3 %
-  // of a 300k dam break's step at its rebuilds; the bound is a few thousand slots.)
+  // of a 300k dam break's step at its rebuilds.)
   std::int64_t max_candidates() const {
     std::int32_t m = 0;
     const std::int64_t nc = static_cast<std::int64_t>(nx) * ny * nz;

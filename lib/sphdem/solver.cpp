@@ -677,16 +677,24 @@ double Solver::step_once(double dt) {
   backup_.valid = false;
   const long long step_no = nstep_ + 1;
   const double t_start = t_;
+  // what a std::exception other than the solver's own leaves: "out of memory" (or "internal error
+  // (...)") in this step, and its status
+  auto foreign = [&](const std::exception& e, std::ostringstream& m) {
+    const bool oom = dynamic_cast<const std::bad_alloc*>(&e) != nullptr;
+    m << (oom ? "out of memory" : "internal error (" + std::string(e.what()) + ")") << " in step " << step_no
+      << " (t = " << t_start << ")";
+    return oom ? Status::SPHDEM_ERR_MEMORY : Status::SPHDEM_ERR_INTERNAL;
+  };
+  const char* const untouched = ", before it changed the state: the step can be tried again";
   std::string lim;
   double dt_stable;
   try {
     ScopedTimer tdt(prof_["timeStep"]);
     dt_stable = stable_dt(&lim);
-  } catch (std::bad_alloc&) {
+  } catch (std::bad_alloc& e) {
     std::ostringstream m;
-    m << "out of memory in step " << step_no << " (t = " << t_start
-      << "), before it changed the state: the step can be tried again";
-    throw Error(Status::SPHDEM_ERR_MEMORY, m.str());
+    const Status st = foreign(e, m);
+    throw Error(st, m.str() + untouched);
   }
   if (!(dt > 0)) {
     if (mdl_.adjust_dt) {
@@ -886,14 +894,11 @@ double Solver::step_once(double dt) {
   } catch (std::exception& e) {
     // an allocation that failed (or another library's error) part-way through the step: the
     // state before it back where the guard keeps one (restoring allocates little, and may fail too)
-    const bool oom = dynamic_cast<std::bad_alloc*>(&e) != nullptr;
     std::ostringstream m;
-    m << (oom ? "out of memory" : "internal error (" + std::string(e.what()) + ")") << " in step " << step_no
-      << " (t = " << t_start << ")";
+    const Status st = foreign(e, m);
     if (!touched) {  // (in the guard's backup: the state is as it was)
       backup_.springs_pending = false;  // (the list's springs were not taken over: that is the kick's)
-      m << ", before it changed the state: the step can be tried again";
-      throw Error(oom ? Status::SPHDEM_ERR_MEMORY : Status::SPHDEM_ERR_INTERNAL, m.str());
+      throw Error(st, m.str() + untouched);
     }
     bool restored = false;
     if (mdl_.backup && backup_.valid) {
@@ -906,7 +911,7 @@ double Solver::step_once(double dt) {
     m << (restored ? ": the state before the step was restored" : ": the state is the step's, part-way");
     failure_ = m.str();
     state_ = State::Failed;
-    throw Error(oom ? Status::SPHDEM_ERR_MEMORY : Status::SPHDEM_ERR_INTERNAL, failure_);
+    throw Error(st, failure_);
   }
   return dt;
 }

@@ -322,9 +322,11 @@ void Solver::build_fluid_pack() {
   p.m_uniform = 0;
   if (uh && nc > 0) {
     const double m0 = p.m[0];
-    bool same = true;
-    for (std::size_t s = 1; s < nc && same; ++s) same = p.m[s] == m0;
-    if (same) p.m_uniform = m0;
+    const double* __restrict PM = p.m.data();
+    int differ = 0;
+#pragma omp parallel for schedule(static) num_threads(threads_for(nci, nt)) reduction(| : differ)
+    for (std::int64_t s = 1; s < nci; ++s) differ |= PM[s] != m0;
+    if (!differ) p.m_uniform = m0;
   }
   ++p.epoch;  // the masks recorded before this pack do not describe its slots
   auto mask_offsets = [&](std::int64_t count, auto slot_of, std::vector<std::int64_t>& at, big_vector<std::uint8_t>& buf) {
