@@ -183,10 +183,37 @@ void Solver::fill_grain_slots(GrainPacked& g, const std::int8_t* wrap, bool list
   }
 }
 
-// The contacts' packing and Verlet list: reused (positions and velocities refreshed) while every
-// grain is within skin/2 of where it was at the last build, so that no pair closer than
-// r_i + r_j now can be missing from it; a grain that crossed a periodic face has moved by a box
-// length and forces the rebuild, as does any change of the grains' indices or sizes.
+namespace {
+// The two largest of a set of squared displacements (of different grains), for the contact list's
+// reuse test.
+struct Top2 {
+  double a = 0, b = 0;  // a >= b
+  void add(double s) {
+    if (s > a) {
+      b = a;
+      a = s;
+    } else if (s > b) {
+      b = s;
+    }
+  }
+  void merge(const Top2& o) {
+    add(o.a);
+    add(o.b);
+  }
+};
+#pragma omp declare reduction(top2 : Top2 : omp_out.merge(omp_in)) initializer(omp_priv = Top2{})
+}  // namespace
+
+// The contacts' packing and Verlet list: reused (positions and velocities refreshed) while the two
+// grains that moved most since the last build have moved by less than the skin together: a pair
+// left out of the list was then r_i + r_j + skin apart or more, and its two grains have closed that
+// gap by at most the sum of their displacements, so that no pair closer than r_i + r_j now can be
+// missing from it (the usual test, every grain within skin/2, is the case of two equal largest
+// displacements; a grain and its own periodic image keep their distance). A grain that crossed a
+// periodic face has moved by a box length, which the test takes off; any change of the grains'
+// indices or sizes forces the rebuild. The forces do not depend on when the list was built (each
+// grain sums its entries in the order of the partners' keys, the entries out of contact adding
+// nothing).
 void Solver::update_contact_pack(double dmax) {
   ContactList& cl = cl_;
   const std::int64_t n = static_cast<std::int64_t>(gr_.size());
@@ -198,7 +225,7 @@ void Solver::update_contact_pack(double dmax) {
     // the displacement since the build, less the box lengths of the periodic faces crossed (a
     // grain moves by less than a box length between builds: |x - x_ref| < L on each axis)
     const Vec3 L = box_.length();
-    double m2 = 0;
+    Top2 m2;
     int crossed = 0;
     const bool per[3] = {box_.periodic[0], box_.periodic[1], box_.periodic[2]};
     const double len[3] = {L[0], L[1], L[2]};
@@ -206,7 +233,7 @@ void Solver::update_contact_pack(double dmax) {
     std::int8_t* __restrict W = cl.wrap.data();
     const double* __restrict X = vec_data(gr_.x);
     const double* __restrict XR = vec_data(cl.x_ref);
-#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt)) reduction(max : m2) reduction(| : crossed)
+#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt)) reduction(top2 : m2) reduction(| : crossed)
     for (std::int64_t i = 0; i < n; ++i) {
       double s2 = 0;
       for (int ax = 0; ax < 3; ++ax) {
@@ -220,9 +247,9 @@ void Solver::update_contact_pack(double dmax) {
         W[3 * i + ax] = static_cast<std::int8_t>(k);
         s2 += d * d;
       }
-      m2 = std::max(m2, s2);
+      m2.add(s2);
     }
-    reuse = m2 <= 0.25 * skin * skin;
+    reuse = std::sqrt(m2.a) + std::sqrt(m2.b) <= skin;
     cl.wrapped = crossed != 0;
     if (reuse && cl.wrapped) ++cl.crossed_reuses;
   }

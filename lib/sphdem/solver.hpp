@@ -394,8 +394,8 @@ class Solver {
   // Verlet list of the contacts, a half list: per grain (CSR over gr_ order), the packed slots of
   // gpc_ closer than r_i + r_j + skin when it was built whose key (partner id, periodic image) is
   // above the grain's own, so that each pair is evaluated once, by one of its two grains; reused
-  // while no grain has moved by more than skin/2 since then and the grains were not added, removed
-  // or resized (grain_gen_); a re-sort carries it over.
+  // while the two grains that moved most since then have moved by less than the skin together and
+  // the grains were not added, removed or resized (grain_gen_); a re-sort carries it over.
   // in_start: per grain, the range of the entries of the other grains that name it (its other side
   // of those pairs) in the canonical order of their owners' keys, and in_pos, per entry, its place
   // there; pf: in that order (at in_pos of the entry), the force on the owner and (with rotation,
@@ -416,7 +416,7 @@ class Solver {
     std::vector<std::uint8_t> son, pon;  // whether that contact holds a spring
     std::vector<Vec3> x_ref;
     // per grain and periodic axis, the box lengths k by which it moved across the periodic faces
-    // since the build (x - x_ref = k L + a displacement within skin/2), while any grain has: the
+    // since the build (x - x_ref = k L + a displacement within the skin), while any grain has: the
     // slots then hold the positions continued across the faces, and a grain that crossed reads
     // its partners as a new search would find them (see contacts_loop)
     std::vector<std::int8_t> wrap;

@@ -7,7 +7,8 @@
 // periodic faces in x and in y, so that grains cross those faces back and forth between the
 // rebuilds (the list is kept across a crossing). Their contact forces and torques must agree to
 // the bit at every step, including across the rebuilds and the crossings and with the springs'
-// history carried by each solver separately: the list's arithmetic is that of a new search.
+// history carried by each solver separately: the list's arithmetic is that of a new search. A
+// second case moves one grain alone, which the list's reuse test lets go the whole skin.
 #include <cmath>
 #include <random>
 
@@ -93,7 +94,52 @@ static void test_list_matches_search(void**) {
   assert_true(worst == 0.0);
 }
 
+// One grain moves, the others rest: the list is kept until that grain has moved by the whole skin
+// (the two largest displacements, its own and 0, together below the skin), not half of it, and
+// still gives the forces of a search at every step as the grain closes on a neighbour that was out
+// of the list's reach at the build and presses into it. A row of grains 1.5 d apart (gaps of 0.5 d,
+// beyond r_i + r_j + skin = 1.3 d), the second grain moving 0.05 d per step towards the third for
+// 14 steps (0.7 d: overlapping it by 0.2 d), then held there for 6 steps.
+static void test_one_grain_moving(void**) {
+  const double d = 1e-3, L = 12 * d, dx = 0.05 * d;
+  std::vector<double> x, dd;
+  for (int i = 0; i < 6; ++i) {
+    x.insert(x.end(), {(1.0 + 1.5 * i) * d, 0.5 * L, 0.5 * L});
+    dd.push_back(d);
+  }
+  const std::size_t n = dd.size();
+  Solver a, b;
+  setup(a, 0.3, L, x, dd);
+  setup(b, 0.0, L, x, dd);
+  const std::vector<double> v(3 * n, 0.0);
+  double worst = 0, fmax = 0;
+  for (int it = 0; it < 20; ++it) {
+    if (it < 14) x[3] += dx;  // grain 1 (x along the row), towards grain 2
+    for (Solver* s : {&a, &b}) {
+      s->field_set(Phase::Grain, "position", x.data());
+      s->field_set(Phase::Grain, "velocity", v.data());
+      s->step_once();
+    }
+    std::vector<double> fa(3 * n), fb(3 * n);
+    a.field_copy(Phase::Grain, "contactForce", fa.data());
+    b.field_copy(Phase::Grain, "contactForce", fb.data());
+    for (std::size_t q = 0; q < 3 * n; ++q) {
+      worst = std::max(worst, std::abs(fa[q] - fb[q]));
+      fmax = std::max(fmax, std::abs(fb[q]));
+    }
+  }
+  std::printf("one grain moving 0.7 d in 14 steps (skin 0.3 d): the list built %lld times (a search every "
+              "step: %lld); largest contact force %.3e N, largest difference %.2e N\n",
+              a.contact_list_builds(), b.contact_list_builds(), fmax, worst);
+  assert_true(fmax > 0.0);  // the grains came into contact
+  assert_true(worst == 0.0);
+  // 0.7 d in steps of 0.05 d: a rebuild once the grain has moved more than the skin (0.3 d) since
+  // the last, i.e. every 7th step: the first build and 2 more (rebuilding once it had moved half
+  // the skin took 5 builds)
+  assert_true(a.contact_list_builds() <= 3);
+}
+
 int main() {
-  const struct CMUnitTest tests[] = {cmocka_unit_test(test_list_matches_search)};
+  const struct CMUnitTest tests[] = {cmocka_unit_test(test_list_matches_search), cmocka_unit_test(test_one_grain_moving)};
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
