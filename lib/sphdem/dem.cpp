@@ -3,6 +3,7 @@
 // tangential friction with history (Cundall-Strack spring and Coulomb limit) and rolling
 // resistance (constant torque), both of which make the grains rotate; DEM sub-stepping.
 #include <algorithm>
+#include <cstring>
 #include <cmath>
 #include <type_traits>
 
@@ -202,6 +203,42 @@ struct Top2 {
   }
 };
 #pragma omp declare reduction(top2 : Top2 : omp_out.merge(omp_in)) initializer(omp_priv = Top2{})
+
+// The contact list's search over one range [b, e) of the grid's order: the candidates q whose key
+// is above the grain's own (kown: the other grain lists the pair) and that are closer than
+// r_i + r_q + skin (ris = r_i + skin), appended to out (room for e - b + 8 more) in the order
+// tested; returns the new count.
+inline int contact_candidates(const double* __restrict x, const double* __restrict y, const double* __restrict z,
+                              const double* __restrict r, const std::int64_t* __restrict key, std::int32_t b,
+                              std::int32_t e, double xi, double yi, double zi, double ris, std::int64_t kown,
+                              std::int32_t* __restrict out, int n) {
+  std::int32_t q = b;
+#ifdef __AVX512F__
+  const __m512d vx = _mm512_set1_pd(xi), vy = _mm512_set1_pd(yi), vz = _mm512_set1_pd(zi), vr = _mm512_set1_pd(ris);
+  const __m512i vk = _mm512_set1_epi64(kown);
+  const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  for (; q < e; q += 8) {
+    const __mmask8 lm = static_cast<__mmask8>(e - q >= 8 ? 0xFFu : (1u << (e - q)) - 1u);
+    const __m512d dx = _mm512_sub_pd(vx, _mm512_maskz_loadu_pd(lm, x + q));
+    const __m512d dy = _mm512_sub_pd(vy, _mm512_maskz_loadu_pd(lm, y + q));
+    const __m512d dz = _mm512_sub_pd(vz, _mm512_maskz_loadu_pd(lm, z + q));
+    const __m512d r2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+    const __m512d reach = _mm512_add_pd(vr, _mm512_maskz_loadu_pd(lm, r + q));
+    const __mmask8 m = _mm512_mask_cmp_pd_mask(lm, r2, _mm512_mul_pd(reach, reach), _CMP_LT_OQ) &
+                       _mm512_mask_cmpgt_epi64_mask(lm, _mm512_maskz_loadu_epi64(lm, key + q), vk);
+    const __m256i ids = _mm256_add_epi32(_mm256_set1_epi32(q), iota);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + n), _mm256_maskz_compress_epi32(m, ids));
+    n += __builtin_popcount(static_cast<unsigned>(m));
+  }
+#endif
+  for (; q < e; ++q) {
+    const double dx = xi - x[q], dy = yi - y[q], dz = zi - z[q];
+    const double reach = ris + r[q];
+    out[n] = q;
+    n += (key[q] > kown) & (dx * dx + dy * dy + dz * dz < reach * reach);
+  }
+  return n;
+}
 }  // namespace
 
 // The contacts' packing and Verlet list: reused (positions and velocities refreshed) while the two
@@ -233,8 +270,7 @@ void Solver::update_contact_pack(double dmax) {
     std::int8_t* __restrict W = cl.wrap.data();
     const double* __restrict X = vec_data(gr_.x);
     const double* __restrict XR = vec_data(cl.x_ref);
-#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt)) reduction(top2 : m2) reduction(| : crossed)
-    for (std::int64_t i = 0; i < n; ++i) {
+    auto scalar = [&](std::int64_t i, Top2& top, int& cr) {
       double s2 = 0;
       for (int ax = 0; ax < 3; ++ax) {
         double d = X[3 * i + ax] - XR[3 * i + ax];
@@ -242,12 +278,72 @@ void Solver::update_contact_pack(double dmax) {
         if (per[ax] && 2.0 * std::abs(d) > len[ax]) {
           k = d > 0 ? 1 : -1;
           d -= k * len[ax];
-          crossed = 1;
+          cr = 1;
         }
         W[3 * i + ax] = static_cast<std::int8_t>(k);
         s2 += d * d;
       }
-      m2.add(s2);
+      top.add(s2);
+    };
+#pragma omp parallel num_threads(threads_for(n, nt)) reduction(top2 : m2) reduction(| : crossed)
+    {
+      // (the static split of the loops over the grains)
+      const std::int64_t nth = omp_threads(), t = omp_thread(), q = n / nth, r = n % nth;
+      const std::int64_t ib = t * q + std::min(t, r), ie = ib + q + (t < r ? 1 : 0);
+      std::int64_t i = ib;
+#ifdef __AVX512F__
+      // eight grains (24 interleaved components) at a time: lane l of register j holds axis
+      // (8 j + l) mod 3
+      const __m512d zero = _mm512_setzero_pd(), one = _mm512_set1_pd(1.0), mone = _mm512_set1_pd(-1.0);
+      __m512d Lv[3];
+      __mmask8 Pm[3];
+      for (int j = 0; j < 3; ++j) {
+        alignas(64) double lv[8];
+        unsigned pm = 0;
+        for (int l = 0; l < 8; ++l) {
+          const int ax = (8 * j + l) % 3;
+          lv[l] = len[ax];
+          pm |= per[ax] ? 1u << l : 0u;
+        }
+        Lv[j] = _mm512_load_pd(lv);
+        Pm[j] = static_cast<__mmask8>(pm);
+      }
+      const __m512i ix1 = _mm512_setr_epi64(0, 3, 6, 9, 12, 15, 0, 0), ix2 = _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 10, 13);
+      const __m512i iy1 = _mm512_setr_epi64(1, 4, 7, 10, 13, 0, 0, 0), iy2 = _mm512_setr_epi64(0, 1, 2, 3, 4, 8, 11, 14);
+      const __m512i iz1 = _mm512_setr_epi64(2, 5, 8, 11, 14, 0, 0, 0), iz2 = _mm512_setr_epi64(0, 1, 2, 3, 4, 9, 12, 15);
+      for (; i + 8 <= ie; i += 8) {
+        __m512d d[3];
+        __mmask8 w[3];
+        for (int j = 0; j < 3; ++j) {
+          d[j] = _mm512_sub_pd(_mm512_loadu_pd(X + 3 * i + 8 * j), _mm512_loadu_pd(XR + 3 * i + 8 * j));
+          const __m512d ad = _mm512_abs_pd(d[j]);
+          w[j] = _mm512_mask_cmp_pd_mask(Pm[j], _mm512_add_pd(ad, ad), Lv[j], _CMP_GT_OQ);
+        }
+        std::memset(W + 3 * i, 0, 24);
+        if (w[0] | w[1] | w[2]) {  // (a crossing: rare)
+          crossed = 1;
+          for (int j = 0; j < 3; ++j) {
+            const __mmask8 pos = _mm512_cmp_pd_mask(d[j], zero, _CMP_GT_OQ);
+            const __m512d k = _mm512_maskz_mov_pd(w[j], _mm512_mask_blend_pd(pos, mone, one));
+            d[j] = _mm512_sub_pd(d[j], _mm512_mul_pd(k, Lv[j]));
+            for (int l = 0; l < 8; ++l)
+              if ((w[j] >> l) & 1u) W[3 * i + 8 * j + l] = static_cast<std::int8_t>(((pos >> l) & 1u) ? 1 : -1);
+          }
+        }
+        const __m512d dx = _mm512_permutex2var_pd(_mm512_permutex2var_pd(d[0], ix1, d[1]), ix2, d[2]);
+        const __m512d dy = _mm512_permutex2var_pd(_mm512_permutex2var_pd(d[0], iy1, d[1]), iy2, d[2]);
+        const __m512d dz = _mm512_permutex2var_pd(_mm512_permutex2var_pd(d[0], iz1, d[1]), iz2, d[2]);
+        const __m512d s2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+        const __mmask8 above = _mm512_cmp_pd_mask(s2, _mm512_set1_pd(m2.b), _CMP_GT_OQ);
+        if (above) {
+          alignas(64) double v[8];
+          _mm512_store_pd(v, s2);
+          for (int l = 0; l < 8; ++l)
+            if ((above >> l) & 1u) m2.add(v[l]);
+        }
+      }
+#endif
+      for (; i < ie; ++i) scalar(i, m2, crossed);
     }
     reuse = std::sqrt(m2.a) + std::sqrt(m2.b) <= skin;
     cl.wrapped = crossed != 0;
@@ -335,25 +431,24 @@ void Solver::update_contact_pack(double dmax) {
     for (std::int64_t i = ib; i < ie; ++i) {
       const GrainPacked::Slot& own = CS[i];  // natural slots: the owned grain i is slot i
       const double xi = own.x, yi = own.y, zi = own.z, ri = own.r;
-      const double cr = ri + 0.5 * dmax + skin;
+      const std::int64_t kown = KEY[i];
       int cnt = 0;
+      // (a key at or below the grain's own: the other grain lists the pair, or it is this grain's slot)
       g.grid.for_ranges(Vec3(xi, yi, zi), [&](std::int32_t b, std::int32_t en) {
         nb.ensure(cnt + (en - b));
-        cnt = filter_range_const(BX, BY, BZ, b, en, xi, yi, zi, cr * cr, nb.idx.data(), cnt);
+        cnt = contact_candidates(BX, BY, BZ, BR, BK, b, en, xi, yi, zi, ri + skin, kown, nb.idx.data(), cnt);
       });
-      const std::size_t row = nb.out.size();
-      const std::int64_t kown = KEY[i];
-      for (int c = 0; c < cnt; ++c) {
-        const std::int32_t q = nb.idx[c];
-        if (BK[q] <= kown) continue;  // the other grain lists it (or it is this grain's slot)
-        const double dx = xi - BX[q], dy = yi - BY[q], dz = zi - BZ[q];
-        const double reach = ri + BR[q] + skin;
-        if (dx * dx + dy * dy + dz * dz >= reach * reach) continue;
-        nb.out.push_back(ORD[q]);
+      // the row in its partners' key order (an insertion sort: a row holds a few entries)
+      std::int32_t* __restrict id = nb.idx.data();
+      for (int c = 1; c < cnt; ++c) {
+        const std::int32_t v = id[c];
+        const std::int64_t kv = BK[v];
+        int d = c;
+        for (; d > 0 && BK[id[d - 1]] > kv; --d) id[d] = id[d - 1];
+        id[d] = v;
       }
-      std::sort(nb.out.begin() + static_cast<std::ptrdiff_t>(row), nb.out.end(),
-                [KEY](std::int32_t a, std::int32_t b) { return KEY[a] < KEY[b]; });
-      cl.start[i + 1] = static_cast<std::int32_t>(nb.out.size() - row);
+      for (int c = 0; c < cnt; ++c) nb.out.push_back(ORD[id[c]]);
+      cl.start[i + 1] = cnt;
     }
     });
 #pragma omp barrier
