@@ -319,6 +319,42 @@ inline int filter_range_const(const double* __restrict x, const double* __restri
   return n;
 }
 
+// The grains' contact list search over one range [b, e): the candidates q whose key is above the
+// grain's own (kown: the other grain lists the pair) and that are closer than r_i + r_q + skin
+// (ris = r_i + skin, r the candidates' radii), appended to out (room for e - b + 8 more) in the
+// order tested; returns the new count.
+inline int filter_range_contact(const double* __restrict x, const double* __restrict y, const double* __restrict z,
+                              const double* __restrict r, const std::int64_t* __restrict key, std::int32_t b,
+                              std::int32_t e, double xi, double yi, double zi, double ris, std::int64_t kown,
+                              std::int32_t* __restrict out, int n) {
+  std::int32_t q = b;
+#ifdef __AVX512F__
+  const __m512d vx = _mm512_set1_pd(xi), vy = _mm512_set1_pd(yi), vz = _mm512_set1_pd(zi), vr = _mm512_set1_pd(ris);
+  const __m512i vk = _mm512_set1_epi64(kown);
+  const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  for (; q < e; q += 8) {
+    const __mmask8 lm = static_cast<__mmask8>(e - q >= 8 ? 0xFFu : (1u << (e - q)) - 1u);
+    const __m512d dx = _mm512_sub_pd(vx, _mm512_maskz_loadu_pd(lm, x + q));
+    const __m512d dy = _mm512_sub_pd(vy, _mm512_maskz_loadu_pd(lm, y + q));
+    const __m512d dz = _mm512_sub_pd(vz, _mm512_maskz_loadu_pd(lm, z + q));
+    const __m512d r2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+    const __m512d reach = _mm512_add_pd(vr, _mm512_maskz_loadu_pd(lm, r + q));
+    const __mmask8 m = _mm512_mask_cmp_pd_mask(lm, r2, _mm512_mul_pd(reach, reach), _CMP_LT_OQ) &
+                       _mm512_mask_cmpgt_epi64_mask(lm, _mm512_maskz_loadu_epi64(lm, key + q), vk);
+    const __m256i ids = _mm256_add_epi32(_mm256_set1_epi32(q), iota);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + n), _mm256_maskz_compress_epi32(m, ids));
+    n += __builtin_popcount(static_cast<unsigned>(m));
+  }
+#endif
+  for (; q < e; ++q) {
+    const double dx = xi - x[q], dy = yi - y[q], dz = zi - z[q];
+    const double reach = ris + r[q];
+    out[n] = q;
+    n += (key[q] > kown) & (dx * dx + dy * dy + dz * dz < reach * reach);
+  }
+  return n;
+}
+
 // Per-thread scratch for neighbour lists (kept by the solver: no allocation in the step).
 // One cache line at least per thread: the vectors' headers are written in the loops (false sharing).
 struct alignas(64) NeighbourScratch {

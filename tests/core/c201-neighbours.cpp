@@ -172,6 +172,50 @@ static void test_filters_against_definition(void**) {
   assert_true(checked > 1000 && kept > 1000);  // the cases hold kept and dropped candidates
 }
 
+// The contact list's search filter (filter_range_contact) keeps exactly the candidates its
+// definition keeps: key above the grain's own and r^2 < (r_i + r_q + skin)^2, for every range
+// length (the vector blocks and their tails), in the order tested, appended after earlier entries.
+static void test_contact_filter_against_definition(void**) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> U(-1.2, 1.2), R(0.2, 0.5);
+  const int n = 300;
+  std::vector<double> x(n), y(n), z(n), r(n);
+  std::vector<std::int64_t> key(n);
+  for (int k = 0; k < n; ++k) {
+    x[k] = U(rng);
+    y[k] = U(rng);
+    z[k] = U(rng);
+    r[k] = R(rng);
+    key[k] = static_cast<std::int64_t>(rng() % 1000) * 27 + static_cast<std::int64_t>(rng() % 27);
+  }
+  const double xi = 0.1, yi = -0.05, zi = 0.2, ri = 0.35, skin = 0.05;
+  const std::int64_t kown = 500 * 27 + 13;
+  key[5] = kown;  // (a key equal to the grain's own is not kept)
+  std::vector<std::int32_t> out(n + 64);
+  int kept = 0, dropped_by_key = 0, checked = 0;
+  for (int len = 0; len <= 40; ++len)
+    for (int b = 0; b + len <= n; b += 29) {
+      const int e = b + len;
+      std::vector<std::int32_t> ref;
+      for (int q = b; q < e; ++q) {
+        const double dx = xi - x[q], dy = yi - y[q], dz = zi - z[q];
+        const double reach = ri + skin + r[q];
+        const bool near = dx * dx + dy * dy + dz * dz < reach * reach;
+        if (near && key[q] > kown) ref.push_back(q);
+        if (near && key[q] <= kown) ++dropped_by_key;
+      }
+      out[0] = -7;  // an earlier entry, left as it is
+      const int cnt = filter_range_contact(x.data(), y.data(), z.data(), r.data(), key.data(), b, e, xi, yi, zi, ri + skin,
+                                           kown, out.data(), 1);
+      assert_int_equal(cnt - 1, static_cast<int>(ref.size()));
+      assert_int_equal(out[0], -7);
+      for (std::size_t t = 0; t < ref.size(); ++t) assert_int_equal(out[t + 1], ref[t]);
+      kept += cnt - 1;
+      ++checked;
+    }
+  assert_true(checked > 300 && kept > 300 && dropped_by_key > 300);  // both tests drop candidates
+}
+
 static void test_short_periodic_length_rejected(void**) {
   Box box;
   box.hi = Vec3(1, 0.1, 1);
@@ -193,6 +237,7 @@ int main() {
       cmocka_unit_test(test_periodic_xy),
       cmocka_unit_test(test_periodic_all),
       cmocka_unit_test(test_filters_against_definition),
+      cmocka_unit_test(test_contact_filter_against_definition),
       cmocka_unit_test(test_short_periodic_length_rejected),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
