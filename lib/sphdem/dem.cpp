@@ -204,6 +204,18 @@ struct Top2 {
 };
 #pragma omp declare reduction(top2 : Top2 : omp_out.merge(omp_in)) initializer(omp_priv = Top2{})
 
+#ifdef __AVX512F__
+// Eight interleaved 3-vectors (24 doubles x0 y0 z0 x1 ... in s0, s1, s2) into one register per
+// component.
+inline void deinterleave3(__m512d s0, __m512d s1, __m512d s2, __m512d& x, __m512d& y, __m512d& z) {
+  const __m512i ix1 = _mm512_setr_epi64(0, 3, 6, 9, 12, 15, 0, 0), ix2 = _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 10, 13);
+  const __m512i iy1 = _mm512_setr_epi64(1, 4, 7, 10, 13, 0, 0, 0), iy2 = _mm512_setr_epi64(0, 1, 2, 3, 4, 8, 11, 14);
+  const __m512i iz1 = _mm512_setr_epi64(2, 5, 8, 11, 14, 0, 0, 0), iz2 = _mm512_setr_epi64(0, 1, 2, 3, 4, 9, 12, 15);
+  x = _mm512_permutex2var_pd(_mm512_permutex2var_pd(s0, ix1, s1), ix2, s2);
+  y = _mm512_permutex2var_pd(_mm512_permutex2var_pd(s0, iy1, s1), iy2, s2);
+  z = _mm512_permutex2var_pd(_mm512_permutex2var_pd(s0, iz1, s1), iz2, s2);
+}
+#endif
 }  // namespace
 
 // The contacts' packing and Verlet list: reused (positions and velocities refreshed) while the two
@@ -252,9 +264,8 @@ void Solver::update_contact_pack(double dmax) {
     };
 #pragma omp parallel num_threads(threads_for(n, nt)) reduction(top2 : m2) reduction(| : crossed)
     {
-      // (the static split of the loops over the grains)
-      const std::int64_t nth = omp_threads(), t = omp_thread(), q = n / nth, r = n % nth;
-      const std::int64_t ib = t * q + std::min(t, r), ie = ib + q + (t < r ? 1 : 0);
+      long long ib, ie;  // (the static split of the loops over the grains)
+      static_part(n, omp_thread(), omp_threads(), ib, ie);
       std::int64_t i = ib;
 #ifdef __AVX512F__
       // eight grains (24 interleaved components) at a time: lane l of register j holds axis
@@ -273,9 +284,6 @@ void Solver::update_contact_pack(double dmax) {
         Lv[j] = _mm512_load_pd(lv);
         Pm[j] = static_cast<__mmask8>(pm);
       }
-      const __m512i ix1 = _mm512_setr_epi64(0, 3, 6, 9, 12, 15, 0, 0), ix2 = _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 10, 13);
-      const __m512i iy1 = _mm512_setr_epi64(1, 4, 7, 10, 13, 0, 0, 0), iy2 = _mm512_setr_epi64(0, 1, 2, 3, 4, 8, 11, 14);
-      const __m512i iz1 = _mm512_setr_epi64(2, 5, 8, 11, 14, 0, 0, 0), iz2 = _mm512_setr_epi64(0, 1, 2, 3, 4, 9, 12, 15);
       for (; i + 8 <= ie; i += 8) {
         __m512d d[3];
         __mmask8 w[3];
@@ -295,9 +303,8 @@ void Solver::update_contact_pack(double dmax) {
               if ((w[j] >> l) & 1u) W[3 * i + 8 * j + l] = static_cast<std::int8_t>(((pos >> l) & 1u) ? 1 : -1);
           }
         }
-        const __m512d dx = _mm512_permutex2var_pd(_mm512_permutex2var_pd(d[0], ix1, d[1]), ix2, d[2]);
-        const __m512d dy = _mm512_permutex2var_pd(_mm512_permutex2var_pd(d[0], iy1, d[1]), iy2, d[2]);
-        const __m512d dz = _mm512_permutex2var_pd(_mm512_permutex2var_pd(d[0], iz1, d[1]), iz2, d[2]);
+        __m512d dx, dy, dz;
+        deinterleave3(d[0], d[1], d[2], dx, dy, dz);
         const __m512d s2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
         const __mmask8 above = _mm512_cmp_pd_mask(s2, _mm512_set1_pd(m2.b), _CMP_GT_OQ);
         if (above) {
@@ -928,11 +935,8 @@ void contact_entries_avx512(const double* slots, const std::int32_t* own, const 
                             const std::int8_t* wr, CrossedRij&& crossed_rij) {
   constexpr std::int32_t kPrefetchAhead = 16, kSpringAhead = 64;
   const V8 zero(0.0), one(1.0), half(0.5), vdt(dt), vkr(kt_ratio), vsr(sqrt_ratio), vmu(mu);
-  // the spring components out of eight interleaved Vec3 (24 doubles in three registers)
-  const __m512i ix1 = _mm512_setr_epi64(0, 3, 6, 9, 12, 15, 0, 0), ix2 = _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 10, 13);
-  const __m512i iy1 = _mm512_setr_epi64(1, 4, 7, 10, 13, 0, 0, 0), iy2 = _mm512_setr_epi64(0, 1, 2, 3, 4, 8, 11, 14);
-  const __m512i iz1 = _mm512_setr_epi64(2, 5, 8, 11, 14, 0, 0, 0), iz2 = _mm512_setr_epi64(0, 1, 2, 3, 4, 9, 12, 15);
-  // and back: x, y, z (one register each) into 24 interleaved doubles (x0 y0 z0 x1 ...)
+  // the springs back from x, y, z (one register each) into 24 interleaved doubles (x0 y0 z0 x1 ...;
+  // deinterleave3 takes them out)
   const __m512i oa1 = _mm512_setr_epi64(0, 8, 0, 1, 9, 0, 2, 10), oa2 = _mm512_setr_epi64(0, 1, 8, 3, 4, 9, 6, 7);
   const __m512i ob1 = _mm512_setr_epi64(0, 3, 11, 0, 4, 12, 0, 5), ob2 = _mm512_setr_epi64(10, 1, 2, 11, 4, 5, 12, 7);
   const __m512i oc1 = _mm512_setr_epi64(13, 0, 6, 14, 0, 7, 15, 0), oc2 = _mm512_setr_epi64(0, 13, 2, 3, 14, 5, 6, 15);
@@ -1019,9 +1023,8 @@ void contact_entries_avx512(const double* slots, const std::int32_t* own, const 
       const __m512d s0 = _mm512_maskz_loadu_pd(m0, sp);
       const __m512d s1 = _mm512_maskz_loadu_pd(m1, sp + 8);
       const __m512d s2 = _mm512_maskz_loadu_pd(m2, sp + 16);
-      const V3 old{_mm512_permutex2var_pd(_mm512_permutex2var_pd(s0, ix1, s1), ix2, s2),
-                   _mm512_permutex2var_pd(_mm512_permutex2var_pd(s0, iy1, s1), iy2, s2),
-                   _mm512_permutex2var_pd(_mm512_permutex2var_pd(s0, iz1, s1), iz2, s2)};
+      V3 old;
+      deinterleave3(s0, s1, s2, old.x.v, old.y.v, old.z.v);
       V3 xs = vsel(onm, old, V3{zero, zero, zero});  // a new contact starts with a relaxed spring
       const V8 ktp = vkr * kt, bt = vsr * beta;
       // tangential(): into the tangent plane keeping the length, the slip, the Coulomb cap

@@ -23,6 +23,15 @@ inline int resolve_threads(int requested) {
 // 10k grains ran its light loops on one thread while the other waited: 2 threads were no faster
 // than one.)
 inline int threads_for(long long n, int nt) { return n < 2048 ? 1 : nt; }
+
+// Part `part` of `parts` of [0, n) as `omp for schedule(static)` splits it (libgomp: the first
+// n % parts parts one element longer), for a region that must work on the same elements as those
+// loops: [b, e).
+inline void static_part(long long n, int part, int parts, long long& b, long long& e) {
+  const long long q = n / parts, r = n % parts;
+  b = part * q + (part < r ? part : r);
+  e = b + q + (part < r ? 1 : 0);
+}
 // An exception may not leave an OpenMP region (the runtime terminates the process, the host's
 // with it): where a region's work can throw (its scratch grows: std::bad_alloc), each part between
 // its barriers runs through run(), which catches the exception; the threads skip the parts after

@@ -317,8 +317,7 @@ void Solver::build_fluid_pack() {
   release(p.cand);
   release(p.order);
   release(p.grid.cell_of);
-  // room for the filters' masks of each query of the two recorded passes: the blocks of the cell
-  // ranges it visits, then offsets (exact sizes: the buffers are a part of the peak memory)
+  // one mass for every slot, bit for bit (smoothingLength constant): taken out of the pair sums
   p.m_uniform = 0;
   if (uh && nc > 0) {
     const double m0 = p.m[0];
@@ -329,6 +328,8 @@ void Solver::build_fluid_pack() {
     if (!differ) p.m_uniform = m0;
   }
   ++p.epoch;  // the masks recorded before this pack do not describe its slots
+  // room for the filters' masks of each query of the two recorded passes: the blocks of the cell
+  // ranges it visits, then offsets (exact sizes: the buffers are a part of the peak memory)
   auto mask_offsets = [&](std::int64_t count, auto slot_of, std::vector<std::int64_t>& at, big_vector<std::uint8_t>& buf) {
     at.resize(static_cast<std::size_t>(count) + 1);
 #pragma omp parallel for schedule(static) num_threads(threads_for(count, nt))
