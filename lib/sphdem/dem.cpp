@@ -353,6 +353,21 @@ void Solver::update_contact_pack(double dmax) {
   cl.dmax = dmax;
   cl.gen = grain_gen_;
   cl.x_ref = gr_.x;
+  {
+    // (the margin: the contact pass's test of a grain near a plane takes r (1 + 1e-9); 1e-9 r more
+    // for the rounding of the two distances)
+    const std::size_t np = mdl_.planes.size();
+    const Model::Plane* __restrict pls = mdl_.planes.data();
+    cl.near_plane.resize(static_cast<std::size_t>(n));
+    std::uint8_t* __restrict NPL = cl.near_plane.data();
+#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt))
+    for (std::int64_t i = 0; i < n; ++i) {
+      const double reach = 0.5 * gr_.d[i] * (1.0 + 2e-9) + skin;
+      bool near = false;
+      for (std::size_t q = 0; q < np; ++q) near |= (gr_.x[i] - pls[q].p).dot(pls[q].n) < reach;
+      NPL[i] = near ? 1 : 0;
+    }
+  }
   cl.start.assign(static_cast<std::size_t>(n) + 1, 0);
   if (static_cast<int>(scratch_.size()) < nt) scratch_.resize(nt);
   const GrainPacked::Slot* __restrict CS = g.cs.data();
@@ -527,6 +542,7 @@ void Solver::remap_contact_list(const std::vector<std::int32_t>& order) {
   start.resize(n + 1);
   slot.resize(cl.slot.size());
   xr.resize(n);
+  std::vector<std::uint8_t> npl(n);
   for (std::size_t i = 0; i < n; ++i) inv[order[i]] = static_cast<std::int32_t>(i);
   const std::int32_t ni = static_cast<std::int32_t>(n);
   auto new_slot = [&](std::int32_t s) { return s < ni ? inv[s] : s; };
@@ -550,6 +566,7 @@ void Solver::remap_contact_list(const std::vector<std::int32_t>& order) {
   for (std::size_t i = 0; i < n; ++i) {
     const std::int32_t o = order[i];
     xr[i] = cl.x_ref[o];
+    npl[i] = cl.near_plane[o];
     const std::int32_t b = cl.start[o], e = cl.start[o + 1];
     for (std::int32_t c = b; c < e; ++c) slot[start[i] + (c - b)] = new_slot(cl.slot[c]);
     if (hot) {
@@ -576,6 +593,7 @@ void Solver::remap_contact_list(const std::vector<std::int32_t>& order) {
     hist_mirrored_ = false;
   }
   cl.x_ref.swap(xr);
+  cl.near_plane.swap(npl);
   cl.start.swap(start);
   cl.slot.swap(slot);
   build_incoming();
@@ -1150,6 +1168,8 @@ void Solver::contacts_loop() {
   const std::int32_t* __restrict IP = cl.in_pos.data();
   // (in the shares of the work the threads' times gave: parallel.hpp, SplitShares)
   SplitShares& shares = balance_.contacts;
+  if (cl.near_plane.size() != static_cast<std::size_t>(n))
+    throw Error(Status::SPHDEM_ERR_INTERNAL, "contacts: the list's plane flags do not cover the grains");
   int team = 1;
 #pragma omp parallel num_threads(nt) reduction(max : omax)
   {
@@ -1308,6 +1328,12 @@ void Solver::contacts_loop() {
     const LawV lawv(law);
     ContactScratch scr;
     V8 om(0.0);
+    // (locals: the byte stores below may alias anything the lambdas' captures reach)
+    const Model::Plane* const pls_l = planes.data();
+    std::uint8_t* const pon_l = PON;
+    const std::uint8_t* const NPL = cl.near_plane.data();
+    Vec3* const FC = gr_.f_contact.data();
+    Vec3* const TQ = Rot ? gr_.torque.data() : nullptr;
     const double* slots = reinterpret_cast<const double*>(CS);
     static_assert(sizeof(GrainPacked::Slot) == 16 * sizeof(double), "contact_entries_avx512: the slot's layout");
     std::int64_t i = i_begin;
@@ -1322,14 +1348,18 @@ void Solver::contacts_loop() {
       contact_entries_avx512<LawV, Fric>(slots, cl.own.data(), cl.slot.data(), SPRI, SONI, SPR, SON, cb, CST[ie], lawv,
                                          dt, kt_ratio, sqrt_ratio, mu, scr, om, nei, IP, PF, WR, crossed_rij);
       // the chunk's grains: the sums of their entries here; a grain near a wall plane (a margin
-      // of 1e-9 r around the exact test, which grain() makes) is left to grain()
+      // of 1e-9 r around the exact test, which grain() makes) is left to grain(); one that lay
+      // farther than the skin from every plane at the build (NPL) cannot be near one, unless it
+      // crossed a periodic face
       for (; i < ie; ++i) {
-        const GrainPacked::Slot& own = CS[i];
         const bool crossed = WR && (WR[3 * i] | WR[3 * i + 1] | WR[3 * i + 2]);
-        const Vec3 xi = crossed ? gr_.x[i] : Vec3(own.x, own.y, own.z);
-        const double reach = own.r * (1.0 + 1e-9);
         bool near = false;
-        for (std::size_t q = 0; q < np; ++q) near |= (xi - planes[q].p).dot(planes[q].n) < reach;
+        if (crossed || NPL[i]) {
+          const GrainPacked::Slot& own = CS[i];
+          const Vec3 xi = crossed ? gr_.x[i] : Vec3(own.x, own.y, own.z);
+          const double reach = own.r * (1.0 + 1e-9);
+          for (std::size_t q = 0; q < np; ++q) near |= (xi - pls_l[q].p).dot(pls_l[q].n) < reach;
+        }
         if (near) {
           grain(i, &scr, cb);
           continue;
@@ -1337,9 +1367,9 @@ void Solver::contacts_loop() {
         Vec3 f = Vec3::Zero(), tq = Vec3::Zero();
         chunk_sums(i, scr, cb, f, tq);
         if constexpr (Fric)
-          for (std::size_t q = 0; q < np; ++q) PON[static_cast<std::size_t>(i) * np + q] = 0;
-        gr_.f_contact[i] = f;
-        if constexpr (Rot) gr_.torque[i] = tq;
+          for (std::size_t q = 0; q < np; ++q) pon_l[static_cast<std::size_t>(i) * np + q] = 0;
+        FC[i] = f;
+        if constexpr (Rot) TQ[i] = tq;
       }
     }
     alignas(64) double oml[8];
@@ -1356,14 +1386,19 @@ void Solver::contacts_loop() {
   for (std::int64_t i = 0; i < n; ++i) {
     const std::int32_t b = cl.in_start[i], e = cl.in_start[i + 1];
     if (b == e) continue;
+    // (force and torque in one pass over the 48-byte reactions)
     Vec3 f = gr_.f_contact[i];
-    for (std::int32_t q = b; q < e; ++q) f -= PF[RS * q];
-    gr_.f_contact[i] = f;
     if constexpr (Rot) {
       Vec3 tq = gr_.torque[i];
-      for (std::int32_t q = b; q < e; ++q) tq += PF[RS * q + 1];
+      for (std::int32_t q = b; q < e; ++q) {
+        f -= PF[RS * q];
+        tq += PF[RS * q + 1];
+      }
       gr_.torque[i] = tq;
+    } else {
+      for (std::int32_t q = b; q < e; ++q) f -= PF[RS * q];
     }
+    gr_.f_contact[i] = f;
   }
   }
   shares.update(team);

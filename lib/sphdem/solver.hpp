@@ -415,6 +415,10 @@ class Solver {
     std::vector<Vec3> spr, pspr;         // springs per entry, per grain and plane (friction)
     std::vector<std::uint8_t> son, pon;  // whether that contact holds a spring
     std::vector<Vec3> x_ref;
+    // per grain, 1 where it lay within its radius and the skin of a wall plane at the build: a
+    // grain more than that from every plane has moved by less than the skin while the list stands
+    // (the reuse test) and cannot touch one, so the contact pass skips its planes' test
+    std::vector<std::uint8_t> near_plane;
     // per grain and periodic axis, the box lengths k by which it moved across the periodic faces
     // since the build (x - x_ref = k L + a displacement within the skin), while any grain has: the
     // slots then hold the positions continued across the faces, and a grain that crossed reads

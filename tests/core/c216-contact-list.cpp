@@ -139,7 +139,147 @@ static void test_one_grain_moving(void**) {
   assert_true(a.contact_list_builds() <= 3);
 }
 
+// Wall planes: the contact pass tests a grain against the planes only if it lay within its radius
+// and the skin of one at the list's build, or has crossed a periodic face since (a plane whose
+// normal has a component along a periodic axis is nearer one image of the grain than the other).
+// Two solvers as above (the list with skin 0.3 d_max, a search every step), periodic in x and y,
+// a floor z = 0 and a roof tilted along x (normal (0.1, 0, -1)): across the x faces a grain's
+// distance to the roof jumps by 0.8 d. A layer of grains on the floor, one under the roof, the
+// columns at 0.02 d from the x faces walking across them; a random walk of 0.03 d per step in
+// every direction; the forces and torques must agree to the bit at every step.
+static void setup_planes(Solver& s, double skin, double L, double H, const std::vector<double>& x,
+                         const std::vector<double>& dd) {
+  auto& p = s.params();
+  p.set_vector("constant/domain/min", Vec3(0, 0, 0));
+  p.set_vector("constant/domain/max", Vec3(L, L, H));
+  p.set_words("constant/domain/periodic", {"x", "y"});
+  p.set_words("constant/physicsProperties/effects", {"grains", "contacts", "friction"});
+  p.set_real("constant/physicsProperties/contacts/stiffness", 50.0);
+  p.set_real("constant/physicsProperties/contacts/restitution", 0.5);
+  p.set_real("constant/physicsProperties/contacts/friction/coefficient", 0.5);
+  p.set_vector("constant/physicsProperties/contacts/planes/floor/point", Vec3(0, 0, 0));
+  p.set_vector("constant/physicsProperties/contacts/planes/floor/normal", Vec3(0, 0, 1));
+  p.set_vector("constant/physicsProperties/contacts/planes/roof/point", Vec3(0, 0, 0.5 * H));
+  p.set_vector("constant/physicsProperties/contacts/planes/roof/normal", Vec3(0.1, 0, -1));
+  p.set_real("system/sphSchemes/parallel/contactSkin", skin);
+  p.set_integer("system/sphSchemes/parallel/sortInterval", 5);
+  p.set_bool("system/controlDict/adjustTimeStep", false);
+  p.set_real("system/controlDict/deltaT", 1e-5);
+  std::vector<double> rr(dd.size(), 2500.0);
+  s.add_grains(dd.size(), x.data(), nullptr, dd.data(), rr.data());
+  s.initialize();
+}
+
+// the contact forces and torques of the two solvers, by grain id: the largest difference
+static double force_difference(Solver& a, Solver& b, std::size_t n, double& fmax) {
+  std::vector<double> f[2], t[2];
+  int k = 0;
+  for (Solver* s : {&a, &b}) {
+    f[k].assign(3 * n, 0.0);
+    t[k].assign(3 * n, 0.0);
+    s->field_copy(Phase::Grain, "contactForce", f[k].data());
+    const auto& g = s->grains();
+    Index id0 = g.id[0];
+    for (std::size_t i = 0; i < g.size(); ++i) id0 = std::min(id0, g.id[i]);
+    for (std::size_t i = 0; i < g.size(); ++i)
+      for (int c = 0; c < 3; ++c) t[k][3 * static_cast<std::size_t>(g.id[i] - id0) + c] = g.torque[i][c];
+    ++k;
+  }
+  double worst = 0;
+  for (std::size_t q = 0; q < 3 * n; ++q) {
+    fmax = std::max(fmax, std::abs(f[1][q]));
+    worst = std::max({worst, std::abs(f[0][q] - f[1][q]), std::abs(t[0][q] - t[1][q])});
+  }
+  return worst;
+}
+
+static void test_planes(void**) {
+  const double d = 1e-3, L = 8 * d, H = 8 * d;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> U(-1, 1), D(0.9, 1.1);
+  const Vec3 nr = Vec3(0.1, 0, -1).normalized();
+  std::vector<double> x, dd;
+  for (int j = 0; j < 8; ++j)
+    for (int i = 0; i < 8; ++i) {
+      const double xi = (i + 0.02) * d, yj = (j + 0.5) * d;
+      x.insert(x.end(), {xi, yj, 0.52 * d});  // on the floor
+      // under the roof, 0.48 d from it
+      x.insert(x.end(), {xi, yj, 0.5 * H + 0.1 * xi - 0.48 * d / -nr[2]});
+      dd.push_back(D(rng) * d);
+      dd.push_back(D(rng) * d);
+    }
+  const std::size_t n = dd.size();
+  Solver a, b;
+  setup_planes(a, 0.3, L, H, x, dd);
+  setup_planes(b, 0.0, L, H, x, dd);
+  std::vector<double> v(3 * n);
+  double fmax = 0, worst = 0;
+  long long plane_contacts = 0;
+  for (int it = 0; it < 60; ++it) {
+    for (std::size_t q = 0; q < 3 * n; ++q) {
+      x[q] += 0.03 * d * U(rng);
+      v[q] = 0.05 * U(rng);
+    }
+    for (Solver* s : {&a, &b}) {
+      s->field_set(Phase::Grain, "position", x.data());
+      s->field_set(Phase::Grain, "velocity", v.data());
+      s->step_once();
+    }
+    worst = std::max(worst, force_difference(a, b, n, fmax));
+    // the grains touching a plane (the solver's own positions, wrapped into the box)
+    const auto& g = b.grains();
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      const double r = 0.5 * g.d[i];
+      plane_contacts += g.x[i][2] < r ? 1 : 0;
+      plane_contacts += (g.x[i] - Vec3(0, 0, 0.5 * H)).dot(nr) < r ? 1 : 0;
+    }
+  }
+  std::printf("%zu grains between a floor and a tilted roof, 60 steps: %lld grain-plane contacts; the list "
+              "built %lld times (a search every step: %lld), kept across a periodic crossing in %lld steps; "
+              "largest contact force %.3e N, largest difference %.2e\n",
+              n, plane_contacts, a.contact_list_builds(), b.contact_list_builds(), a.contact_list_crossed_reuses(),
+              fmax, worst);
+  assert_true(plane_contacts > 20 * static_cast<long long>(n));
+  assert_true(a.contact_list_builds() > 5 && a.contact_list_builds() < 30);
+  assert_true(a.contact_list_crossed_reuses() > 10);
+  assert_true(worst == 0.0);
+}
+
+// One grain falls onto the floor, 0.05 d per step from 0.5 d above it to 0.2 d into it: the list
+// (skin 0.3 d) stands for 6 steps at a time, in which the grain closes on the floor by up to the
+// skin: the plane's test must be made for it from the build on. The others rest away from it.
+static void test_grain_onto_plane(void**) {
+  const double d = 1e-3, L = 8 * d, H = 8 * d, dz = 0.05 * d;
+  std::vector<double> x, dd;
+  for (int i = 0; i < 4; ++i) {
+    x.insert(x.end(), {(1.0 + 2.0 * i) * d, 0.5 * L, (i == 1 ? 1.0 : 2.0) * d});
+    dd.push_back(d);
+  }
+  const std::size_t n = dd.size();
+  Solver a, b;
+  setup_planes(a, 0.3, L, H, x, dd);
+  setup_planes(b, 0.0, L, H, x, dd);
+  const std::vector<double> v(3 * n, 0.0);
+  double worst = 0, fmax = 0;
+  for (int it = 0; it < 20; ++it) {
+    if (it < 14) x[5] -= dz;  // grain 1, towards the floor
+    for (Solver* s : {&a, &b}) {
+      s->field_set(Phase::Grain, "position", x.data());
+      s->field_set(Phase::Grain, "velocity", v.data());
+      s->step_once();
+    }
+    worst = std::max(worst, force_difference(a, b, n, fmax));
+  }
+  std::printf("one grain onto the floor, 0.7 d in 14 steps (skin 0.3 d): the list built %lld times; largest "
+              "contact force %.3e N, largest difference %.2e N\n",
+              a.contact_list_builds(), fmax, worst);
+  assert_true(fmax > 0.0);
+  assert_true(a.contact_list_builds() <= 3);
+  assert_true(worst == 0.0);
+}
+
 int main() {
-  const struct CMUnitTest tests[] = {cmocka_unit_test(test_list_matches_search), cmocka_unit_test(test_one_grain_moving)};
+  const struct CMUnitTest tests[] = {cmocka_unit_test(test_list_matches_search), cmocka_unit_test(test_one_grain_moving),
+                                     cmocka_unit_test(test_planes), cmocka_unit_test(test_grain_onto_plane)};
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
