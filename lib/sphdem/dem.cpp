@@ -243,7 +243,8 @@ void Solver::update_contact_pack(double dmax) {
     int crossed = 0;
     const bool per[3] = {box_.periodic[0], box_.periodic[1], box_.periodic[2]};
     const double len[3] = {L[0], L[1], L[2]};
-    cl.wrap.resize(3 * static_cast<std::size_t>(n));
+    // (a byte more: the contact pass reads each grain's three codes as a 32-bit word)
+    cl.wrap.resize(3 * static_cast<std::size_t>(n) + 1, 0);
     std::int8_t* __restrict W = cl.wrap.data();
     const double* __restrict X = vec_data(gr_.x);
     const double* __restrict XR = vec_data(cl.x_ref);
@@ -963,20 +964,38 @@ void contact_entries_avx512(const double* slots, const std::int32_t* own, const 
     const __mmask8 valid = static_cast<__mmask8>((1u << cnt) - 1u);
     alignas(32) std::int32_t io[8], ip[8];
     [[maybe_unused]] __mmask8 onm = 0;
-    for (int l = 0; l < 8; ++l) {
-      const std::int32_t c = c0 + std::min(l, cnt - 1);  // (lanes past the end repeat the last entry)
-      io[l] = own[c];
-      ip[l] = lst[c];
-      if constexpr (Fric) onm |= static_cast<__mmask8>((son[c] != 0 && l < cnt) ? 1u << l : 0u);
-    }
-    // owners that crossed a periodic face since the build (wr): their pairs' separations as the
-    // scalar pass takes them (crossed_rij), the rest of the arithmetic the same for every lane
     __mmask8 cr = 0;
-    if (wr)
-      for (int l = 0; l < cnt; ++l) {
-        const std::int32_t i = io[l];
-        if (wr[3 * i] | wr[3 * i + 1] | wr[3 * i + 2]) cr |= static_cast<__mmask8>(1u << l);
+#if defined(__AVX512BW__) && defined(__AVX512VL__)
+    if (cnt == 8) {
+      // a whole block by vector loads: the owners and partners, the springs' flags (8 bytes), and
+      // (wr, padded by a byte) each owner's three crossing codes as one 32-bit word less its 4th byte
+      const __m256i vo = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(own + c0));
+      _mm256_store_si256(reinterpret_cast<__m256i*>(io), vo);
+      _mm256_store_si256(reinterpret_cast<__m256i*>(ip), _mm256_loadu_si256(reinterpret_cast<const __m256i*>(lst + c0)));
+      if constexpr (Fric)
+        onm = static_cast<__mmask8>(
+            _mm_cmpneq_epi8_mask(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(son + c0)), _mm_setzero_si128()));
+      if (wr) {
+        const __m256i w = _mm256_i32gather_epi32(reinterpret_cast<const int*>(wr), _mm256_mullo_epi32(vo, _mm256_set1_epi32(3)), 1);
+        cr = _mm256_test_epi32_mask(w, _mm256_set1_epi32(0x00FFFFFF));
       }
+    } else
+#endif
+    {
+      for (int l = 0; l < 8; ++l) {
+        const std::int32_t c = c0 + std::min(l, cnt - 1);  // (lanes past the end repeat the last entry)
+        io[l] = own[c];
+        ip[l] = lst[c];
+        if constexpr (Fric) onm |= static_cast<__mmask8>((son[c] != 0 && l < cnt) ? 1u << l : 0u);
+      }
+      // owners that crossed a periodic face since the build (wr): their pairs' separations as the
+      // scalar pass takes them (crossed_rij), the rest of the arithmetic the same for every lane
+      if (wr)
+        for (int l = 0; l < cnt; ++l) {
+          const std::int32_t i = io[l];
+          if (wr[3 * i] | wr[3 * i + 1] | wr[3 * i + 2]) cr |= static_cast<__mmask8>(1u << l);
+        }
+    }
     // the partners' slots are scattered (the pass waits on memory): ask for those of the block
     // after next (the list's array runs on past the chunk)
     for (int l = 0; l < 8; ++l) {
@@ -1072,7 +1091,12 @@ void contact_entries_avx512(const double* slots, const std::int32_t* own, const 
                             _mm512_permutex2var_pd(_mm512_permutex2var_pd(so.x.v, ob1, so.y.v), ob2, so.z.v));
       _mm512_mask_storeu_pd(so_out + 16, m2,
                             _mm512_permutex2var_pd(_mm512_permutex2var_pd(so.x.v, oc1, so.y.v), oc2, so.z.v));
-      for (int l = 0; l < cnt; ++l) son_out[c0 + l] = static_cast<std::uint8_t>((in >> l) & 1u);
+#if defined(__AVX512BW__) && defined(__AVX512VL__)
+      if (cnt == 8)
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(son_out + c0), _mm_maskz_set1_epi8(in, 1));
+      else
+#endif
+        for (int l = 0; l < cnt; ++l) son_out[c0 + l] = static_cast<std::uint8_t>((in >> l) & 1u);
       tjv = vsel(in, tj, V3{zero, zero, zero});
     }
     fc = vsel(in, fc, V3{zero, zero, zero});
