@@ -1057,9 +1057,10 @@ void contact_entries_avx512(const double* slots, const std::int32_t* own, const 
       const __mmask8 m0 = static_cast<__mmask8>(nd >= 8 ? 0xFF : (1u << nd) - 1u),
                      m1 = static_cast<__mmask8>(nd >= 16 ? 0xFF : nd <= 8 ? 0 : (1u << (nd - 8)) - 1u),
                      m2 = static_cast<__mmask8>(nd <= 16 ? 0 : (1u << (nd - 16)) - 1u);
-      const __m512d s0 = _mm512_maskz_loadu_pd(m0, sp);
-      const __m512d s1 = _mm512_maskz_loadu_pd(m1, sp + 8);
-      const __m512d s2 = _mm512_maskz_loadu_pd(m2, sp + 16);
+      const bool whole = cnt == 8;
+      const __m512d s0 = whole ? _mm512_loadu_pd(sp) : _mm512_maskz_loadu_pd(m0, sp);
+      const __m512d s1 = whole ? _mm512_loadu_pd(sp + 8) : _mm512_maskz_loadu_pd(m1, sp + 8);
+      const __m512d s2 = whole ? _mm512_loadu_pd(sp + 16) : _mm512_maskz_loadu_pd(m2, sp + 16);
       V3 old;
       deinterleave3(s0, s1, s2, old.x.v, old.y.v, old.z.v);
       V3 xs = vsel(onm, old, V3{zero, zero, zero});  // a new contact starts with a relaxed spring
@@ -1085,12 +1086,19 @@ void contact_entries_avx512(const double* slots, const std::int32_t* own, const 
       _mm512_store_pd(sc.tiy + k, vsel(in, ti.y, zero).v);
       _mm512_store_pd(sc.tiz + k, vsel(in, ti.z, zero).v);
       double* so_out = reinterpret_cast<double*>(spr_out + c0);
-      _mm512_mask_storeu_pd(so_out, m0,
-                            _mm512_permutex2var_pd(_mm512_permutex2var_pd(so.x.v, oa1, so.y.v), oa2, so.z.v));
-      _mm512_mask_storeu_pd(so_out + 8, m1,
-                            _mm512_permutex2var_pd(_mm512_permutex2var_pd(so.x.v, ob1, so.y.v), ob2, so.z.v));
-      _mm512_mask_storeu_pd(so_out + 16, m2,
-                            _mm512_permutex2var_pd(_mm512_permutex2var_pd(so.x.v, oc1, so.y.v), oc2, so.z.v));
+      const __m512d sp0 = _mm512_permutex2var_pd(_mm512_permutex2var_pd(so.x.v, oa1, so.y.v), oa2, so.z.v);
+      const __m512d sp1 = _mm512_permutex2var_pd(_mm512_permutex2var_pd(so.x.v, ob1, so.y.v), ob2, so.z.v);
+      const __m512d sp2 = _mm512_permutex2var_pd(_mm512_permutex2var_pd(so.x.v, oc1, so.y.v), oc2, so.z.v);
+      // (stores under a mask are slow on AMD's cores: plain ones for a whole block)
+      if (whole) {
+        _mm512_storeu_pd(so_out, sp0);
+        _mm512_storeu_pd(so_out + 8, sp1);
+        _mm512_storeu_pd(so_out + 16, sp2);
+      } else {
+        _mm512_mask_storeu_pd(so_out, m0, sp0);
+        _mm512_mask_storeu_pd(so_out + 8, m1, sp1);
+        _mm512_mask_storeu_pd(so_out + 16, m2, sp2);
+      }
 #if defined(__AVX512BW__) && defined(__AVX512VL__)
       if (cnt == 8)
         _mm_storel_epi64(reinterpret_cast<__m128i*>(son_out + c0), _mm_maskz_set1_epi8(in, 1));
@@ -1107,10 +1115,17 @@ void contact_entries_avx512(const double* slots, const std::int32_t* own, const 
     const __m512d rows[8] = {fc.x.v, fc.y.v, fc.z.v, tjv.x.v, tjv.y.v, tjv.z.v, zero.v, zero.v};
     __m512d ent[8];
     transpose8(rows, ent);
-    constexpr __mmask8 kRow = Fric ? 0x3F : 0x07;
-    for (int l = 0; l < cnt; ++l)
-      _mm512_mask_storeu_pd(reinterpret_cast<double*>(react + (Fric ? 2 : 1) * static_cast<std::size_t>(in_pos[c0 + l])),
-                            kRow, ent[l]);
+    // (48 or 24 bytes each by two plain stores: a store under a mask is slow on AMD's cores)
+    for (int l = 0; l < cnt; ++l) {
+      double* a = reinterpret_cast<double*>(react + (Fric ? 2 : 1) * static_cast<std::size_t>(in_pos[c0 + l]));
+      if constexpr (Fric) {
+        _mm256_storeu_pd(a, _mm512_castpd512_pd256(ent[l]));
+        _mm_storeu_pd(a + 4, _mm512_extractf64x2_pd(ent[l], 2));
+      } else {
+        _mm_storeu_pd(a, _mm512_castpd512_pd128(ent[l]));
+        _mm_store_sd(a + 2, _mm512_extractf64x2_pd(ent[l], 1));
+      }
+    }
   }
 }
 #endif
