@@ -21,6 +21,7 @@
 // wall model.
 //
 // Usage: bench_dambreak dx=0.02 steps=50 threads=1 mode=match warmup=3 [backup=0] [skin=S] [shares=equal] [setup_only=1]
+//        [final=F]  (the state after the measured steps to file F, for comparisons of two builds)
 // (backup=0: without the blow-up guard's per-step copy of the state, system/sphSchemes/guard/backup)
 // Prints one "RESULT key=value ..." line (fluid particle-steps/s over the measured steps, after
 // `warmup` steps; neighbour evaluations/s = meanNeighbours x fluid x steps / s; VmHWM).
@@ -38,6 +39,7 @@ int main(int argc, char** argv) {
   const std::string mode = a.str("mode", "match");
   const bool setup_only = a.integer("setup_only", 0) != 0;
   const bool backup = a.integer("backup", 1) != 0;  // the guard's per-step copy of the state
+  const std::string final_file = a.str("final", "");
   const double skin = a.real("skin", -1.0);  // system/sphSchemes/parallel/neighbourSkin (< 0: the default)
   const std::string shares = a.str("shares", "measured");  // system/sphSchemes/parallel/threadShares
   a.check_unused();
@@ -121,6 +123,7 @@ int main(int argc, char** argv) {
   const std::string effects = bench::info_text(s, "effects");
   std::string eff_word;
   for (char c : effects) eff_word += c == ' ' ? '+' : c;
+  if (!final_file.empty()) SPHDEM_CHECK(s, sphdem_write(s, final_file.c_str()));
   sphdem_destroy(&s);
   const long long rss = bench::peak_rss_kib();
   const double psteps = static_cast<double>(nf) * steps / sec;
