@@ -750,25 +750,20 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum, con
           vy += c * dvy;
           vz += c * dvz;
         }
+        // (the terms along r_ab in one factor: fewer sums for the loop to carry)
         if constexpr (V == VK::Monaghan) {
           const double hbar = UH ? h_u : 0.5 * (ha + hb), rbar = 0.5 * (rhoa + RHO[k]);
           const double alpha = pp.mu10 / (rbar * hbar);
           const double usig = pp.cs + vdotr / r;
           const double Pi = -alpha * usig * vdotr / (2.0 * rbar * r);
-          const double sv = -mb * Pi * (Fa + Fb);
-          vx += sv * dx;
-          vy += sv * dy;
-          vz += sv * dz;
+          s += -mb * Pi * (Fa + Fb);
         }
         if constexpr (AV) {
           // one division: q = 1/(r (rho_a + rho_b)) gives w = u_ab.r_ab/r and w/(rho_a + rho_b)
           const double rs = rhoa + RHO[k], q = 1.0 / (r * rs);
           const double w = vdotr * (q * rs);
           const double av = mb * pp.alpha * (2.0 * pp.cs - 4.0 * w) * (vdotr * q) * fbar;
-          const double sa = vdotr < 0.0 ? av : 0.0;
-          vx += sa * dx;
-          vy += sa * dy;
-          vz += sa * dz;
+          s += vdotr < 0.0 ? av : 0.0;
         }
         ax += s * dx;
         ay += s * dy;
