@@ -155,10 +155,54 @@ void Solver::fill_grain_slots(GrainPacked& g, const std::int8_t* wrap, bool list
     if (list && (cl_.img_epoch != cl_.epoch || cl_.img_team != team)) split_contact_images(team);
     const std::int32_t* IA = cl_.img_at.data();
     const std::int32_t* IL = cl_.img_slot.data();
+    // the owned slots (slot i: grain i, no image shift but the crossings since the build) in a
+    // loop of their own, over the component arrays: the same arithmetic as fill(), to the bit
+    const double* __restrict X = vec_data(gr_.x);
+    const double* __restrict Vv = vec_data(gr_.v);
+    const double* __restrict Av = vec_data(gr_.a);
+    const double* __restrict Wv = rot ? vec_data(gr_.w) : nullptr;
+    GrainPacked::Slot* __restrict CSo = g.cs.data();
+    const double L0 = L[0], L1 = L[1], L2 = L[2];
+    auto owned = [&](auto mv, auto rt, auto fr) {
+      constexpr bool Mv = decltype(mv)::value, Rt = decltype(rt)::value, Fr = decltype(fr)::value;
+#pragma omp for schedule(static) nowait
+      for (std::int64_t i = 0; i < nown; ++i) {
+        GrainPacked::Slot& q = CSo[i];
+        const std::int64_t k = 3 * i;
+        const int w0 = wrap ? wrap[k] : 0, w1 = wrap ? wrap[k + 1] : 0, w2 = wrap ? wrap[k + 2] : 0;
+        q.x = X[k] + static_cast<double>(static_cast<std::int8_t>(-w0)) * L0;
+        q.y = X[k + 1] + static_cast<double>(static_cast<std::int8_t>(-w1)) * L1;
+        q.z = X[k + 2] + static_cast<double>(static_cast<std::int8_t>(-w2)) * L2;
+        if constexpr (Mv) {
+          q.vx = Vv[k] + half * Av[k];
+          q.vy = Vv[k + 1] + half * Av[k + 1];
+          q.vz = Vv[k + 2] + half * Av[k + 2];
+        } else {
+          q.vx = 0.0;
+          q.vy = 0.0;
+          q.vz = 0.0;
+        }
+        if constexpr (Rt) {
+          q.wx = Wv[k];
+          q.wy = Wv[k + 1];
+          q.wz = Wv[k + 2];
+        }
+        if constexpr (Fr) {
+          q.ux = Vv[k];
+          q.uy = Vv[k + 1];
+          q.uz = Vv[k + 2];
+        }
+      }
+    };
+    using T = std::true_type;
+    using F = std::false_type;
 #pragma omp parallel num_threads(team)
     {
+      if (moving && rot && fric) owned(T{}, T{}, T{});
+      else if (moving && !rot && !fric) owned(T{}, F{}, F{});
+      else
 #pragma omp for schedule(static) nowait
-      for (std::int64_t s = 0; s < nown; ++s) fill(s);
+        for (std::int64_t s = 0; s < nown; ++s) fill(s);
       if (list && omp_threads() == team) {
         const int t = omp_thread();
         for (std::int32_t q = IA[t]; q < IA[t + 1]; ++q) fill(IL[q]);

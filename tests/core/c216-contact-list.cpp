@@ -8,7 +8,9 @@
 // rebuilds (the list is kept across a crossing). Their contact forces and torques must agree to
 // the bit at every step, including across the rebuilds and the crossings and with the springs'
 // history carried by each solver separately: the list's arithmetic is that of a new search. A
-// second case moves one grain alone, which the list's reuse test lets go the whole skin.
+// second case moves one grain alone, which the list's reuse test lets go the whole skin; two more
+// hold wall planes (a floor and a tilted roof; one grain falling onto the floor), which the contact
+// pass tests only for the grains that lay within their radius and the skin of one at the build.
 #include <cmath>
 #include <random>
 
