@@ -37,10 +37,28 @@ static void setup(Solver& s, double skin, double L, const std::vector<double>& x
   s.initialize();
 }
 
+// Both solvers get the same positions and velocities and take one step.
+static void step_both(Solver& a, Solver& b, const std::vector<double>& x, const std::vector<double>& v) {
+  for (Solver* s : {&a, &b}) {
+    s->field_set(Phase::Grain, "position", x.data());
+    s->field_set(Phase::Grain, "velocity", v.data());
+    s->step_once();
+  }
+}
+
+// A step of the random walk: positions by up to 0.03 d, velocities anew up to 0.05 m/s.
+static void random_walk(std::vector<double>& x, std::vector<double>& v, double d, std::mt19937& rng) {
+  std::uniform_real_distribution<double> U(-1, 1);
+  for (std::size_t q = 0; q < x.size(); ++q) {
+    x[q] += 0.03 * d * U(rng);
+    v[q] = 0.05 * U(rng);
+  }
+}
+
 static void test_list_matches_search(void**) {
   const double d = 1e-3, L = 8 * d;
   std::mt19937 rng(4);
-  std::uniform_real_distribution<double> U(-1, 1), D(0.9, 1.1);
+  std::uniform_real_distribution<double> D(0.9, 1.1);
   std::vector<double> x, dd;
   for (int k = 0; k < 8; ++k)
     for (int j = 0; j < 8; ++j)
@@ -56,15 +74,8 @@ static void test_list_matches_search(void**) {
   double fscale = 0, worst = 0;
   long long contacts = 0;
   for (int it = 0; it < 60; ++it) {
-    for (std::size_t q = 0; q < 3 * n; ++q) {
-      x[q] += 0.03 * d * U(rng);
-      v[q] = 0.05 * U(rng);
-    }
-    for (Solver* s : {&a, &b}) {
-      s->field_set(Phase::Grain, "position", x.data());
-      s->field_set(Phase::Grain, "velocity", v.data());
-      s->step_once();
-    }
+    random_walk(x, v, d, rng);
+    step_both(a, b, x, v);
     std::vector<double> fa(3 * n), fb(3 * n), ta(3 * n), tb(3 * n);
     a.field_copy(Phase::Grain, "contactForce", fa.data());
     b.field_copy(Phase::Grain, "contactForce", fb.data());
@@ -117,11 +128,7 @@ static void test_one_grain_moving(void**) {
   double worst = 0, fmax = 0;
   for (int it = 0; it < 20; ++it) {
     if (it < 14) x[3] += dx;  // grain 1 (x along the row), towards grain 2
-    for (Solver* s : {&a, &b}) {
-      s->field_set(Phase::Grain, "position", x.data());
-      s->field_set(Phase::Grain, "velocity", v.data());
-      s->step_once();
-    }
+    step_both(a, b, x, v);
     std::vector<double> fa(3 * n), fb(3 * n);
     a.field_copy(Phase::Grain, "contactForce", fa.data());
     b.field_copy(Phase::Grain, "contactForce", fb.data());
@@ -198,7 +205,7 @@ static double force_difference(Solver& a, Solver& b, std::size_t n, double& fmax
 static void test_planes(void**) {
   const double d = 1e-3, L = 8 * d, H = 8 * d;
   std::mt19937 rng(7);
-  std::uniform_real_distribution<double> U(-1, 1), D(0.9, 1.1);
+  std::uniform_real_distribution<double> D(0.9, 1.1);
   const Vec3 nr = Vec3(0.1, 0, -1).normalized();
   std::vector<double> x, dd;
   for (int j = 0; j < 8; ++j)
@@ -218,15 +225,8 @@ static void test_planes(void**) {
   double fmax = 0, worst = 0;
   long long plane_contacts = 0;
   for (int it = 0; it < 60; ++it) {
-    for (std::size_t q = 0; q < 3 * n; ++q) {
-      x[q] += 0.03 * d * U(rng);
-      v[q] = 0.05 * U(rng);
-    }
-    for (Solver* s : {&a, &b}) {
-      s->field_set(Phase::Grain, "position", x.data());
-      s->field_set(Phase::Grain, "velocity", v.data());
-      s->step_once();
-    }
+    random_walk(x, v, d, rng);
+    step_both(a, b, x, v);
     worst = std::max(worst, force_difference(a, b, n, fmax));
     // the grains touching a plane (the solver's own positions, wrapped into the box)
     const auto& g = b.grains();
@@ -265,11 +265,7 @@ static void test_grain_onto_plane(void**) {
   double worst = 0, fmax = 0;
   for (int it = 0; it < 20; ++it) {
     if (it < 14) x[5] -= dz;  // grain 1, towards the floor
-    for (Solver* s : {&a, &b}) {
-      s->field_set(Phase::Grain, "position", x.data());
-      s->field_set(Phase::Grain, "velocity", v.data());
-      s->step_once();
-    }
+    step_both(a, b, x, v);
     worst = std::max(worst, force_difference(a, b, n, fmax));
   }
   std::printf("one grain onto the floor, 0.7 d in 14 steps (skin 0.3 d): the list built %lld times; largest "
