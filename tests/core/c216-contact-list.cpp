@@ -19,11 +19,22 @@
 
 using namespace sphdem;
 
-static void setup(Solver& s, double skin, double L, const std::vector<double>& x, const std::vector<double>& dd) {
+// H > 0: the box L x L x H, periodic in x and y only, with the wall planes of test_planes (a floor
+// and a roof tilted along x); else the cube L, periodic on every axis.
+static void setup(Solver& s, double skin, double L, const std::vector<double>& x, const std::vector<double>& dd,
+                  double H = 0.0) {
   auto& p = s.params();
   p.set_vector("constant/domain/min", Vec3(0, 0, 0));
-  p.set_vector("constant/domain/max", Vec3(L, L, L));
-  p.set_words("constant/domain/periodic", {"x", "y", "z"});
+  p.set_vector("constant/domain/max", Vec3(L, L, H > 0 ? H : L));
+  if (H > 0) {
+    p.set_words("constant/domain/periodic", {"x", "y"});
+    p.set_vector("constant/physicsProperties/contacts/planes/floor/point", Vec3(0, 0, 0));
+    p.set_vector("constant/physicsProperties/contacts/planes/floor/normal", Vec3(0, 0, 1));
+    p.set_vector("constant/physicsProperties/contacts/planes/roof/point", Vec3(0, 0, 0.5 * H));
+    p.set_vector("constant/physicsProperties/contacts/planes/roof/normal", Vec3(0.1, 0, -1));
+  } else {
+    p.set_words("constant/domain/periodic", {"x", "y", "z"});
+  }
   p.set_words("constant/physicsProperties/effects", {"grains", "contacts", "friction"});
   p.set_real("constant/physicsProperties/contacts/stiffness", 50.0);
   p.set_real("constant/physicsProperties/contacts/restitution", 0.5);
@@ -156,29 +167,6 @@ static void test_one_grain_moving(void**) {
 // distance to the roof jumps by 0.8 d. A layer of grains on the floor, one under the roof, the
 // columns at 0.02 d from the x faces walking across them; a random walk of 0.03 d per step in
 // every direction; the forces and torques must agree to the bit at every step.
-static void setup_planes(Solver& s, double skin, double L, double H, const std::vector<double>& x,
-                         const std::vector<double>& dd) {
-  auto& p = s.params();
-  p.set_vector("constant/domain/min", Vec3(0, 0, 0));
-  p.set_vector("constant/domain/max", Vec3(L, L, H));
-  p.set_words("constant/domain/periodic", {"x", "y"});
-  p.set_words("constant/physicsProperties/effects", {"grains", "contacts", "friction"});
-  p.set_real("constant/physicsProperties/contacts/stiffness", 50.0);
-  p.set_real("constant/physicsProperties/contacts/restitution", 0.5);
-  p.set_real("constant/physicsProperties/contacts/friction/coefficient", 0.5);
-  p.set_vector("constant/physicsProperties/contacts/planes/floor/point", Vec3(0, 0, 0));
-  p.set_vector("constant/physicsProperties/contacts/planes/floor/normal", Vec3(0, 0, 1));
-  p.set_vector("constant/physicsProperties/contacts/planes/roof/point", Vec3(0, 0, 0.5 * H));
-  p.set_vector("constant/physicsProperties/contacts/planes/roof/normal", Vec3(0.1, 0, -1));
-  p.set_real("system/sphSchemes/parallel/contactSkin", skin);
-  p.set_integer("system/sphSchemes/parallel/sortInterval", 5);
-  p.set_bool("system/controlDict/adjustTimeStep", false);
-  p.set_real("system/controlDict/deltaT", 1e-5);
-  std::vector<double> rr(dd.size(), 2500.0);
-  s.add_grains(dd.size(), x.data(), nullptr, dd.data(), rr.data());
-  s.initialize();
-}
-
 // the contact forces and torques of the two solvers, by grain id: the largest difference
 static double force_difference(Solver& a, Solver& b, std::size_t n, double& fmax) {
   std::vector<double> f[2], t[2];
@@ -219,8 +207,8 @@ static void test_planes(void**) {
     }
   const std::size_t n = dd.size();
   Solver a, b;
-  setup_planes(a, 0.3, L, H, x, dd);
-  setup_planes(b, 0.0, L, H, x, dd);
+  setup(a, 0.3, L, x, dd, H);
+  setup(b, 0.0, L, x, dd, H);
   std::vector<double> v(3 * n);
   double fmax = 0, worst = 0;
   long long plane_contacts = 0;
@@ -259,8 +247,8 @@ static void test_grain_onto_plane(void**) {
   }
   const std::size_t n = dd.size();
   Solver a, b;
-  setup_planes(a, 0.3, L, H, x, dd);
-  setup_planes(b, 0.0, L, H, x, dd);
+  setup(a, 0.3, L, x, dd, H);
+  setup(b, 0.0, L, x, dd, H);
   const std::vector<double> v(3 * n, 0.0);
   double worst = 0, fmax = 0;
   for (int it = 0; it < 20; ++it) {
