@@ -128,7 +128,21 @@ inline int compress_ids(unsigned m, std::int32_t k, std::int32_t* __restrict out
 
 // The neighbour list a recording filter_range call built over [b, e), from its masks (advances rd).
 inline int replay_range(const std::uint8_t*& rd, std::int32_t b, std::int32_t e, std::int32_t* __restrict out, int n) {
+#ifdef __AVX512F__
+  // (the block's ids advanced by 8 in a register, the mask byte read once)
+  __m256i ids = _mm256_add_epi32(_mm256_set1_epi32(b), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+  const __m256i eight = _mm256_set1_epi32(8);
+  const std::uint8_t* p = rd;
+  for (std::int32_t k = b; k < e; k += 8) {
+    const unsigned m = *p++;
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + n), _mm256_maskz_compress_epi32(static_cast<__mmask8>(m), ids));
+    n += __builtin_popcount(m);
+    ids = _mm256_add_epi32(ids, eight);
+  }
+  rd = p;
+#else
   for (std::int32_t k = b; k < e; k += 8) n = compress_ids(*rd++, k, out, n);
+#endif
   return n;
 }
 
