@@ -1006,11 +1006,12 @@ void contact_entries_avx512(const double* slots, const std::int32_t* own, const 
   for (std::int32_t c0 = cb; c0 < ce; c0 += 8) {
     const int cnt = std::min<std::int32_t>(8, ce - c0);
     const __mmask8 valid = static_cast<__mmask8>((1u << cnt) - 1u);
+    const bool whole = cnt == 8;  // (a whole block: vector loads and plain stores)
     alignas(32) std::int32_t io[8], ip[8];
     [[maybe_unused]] __mmask8 onm = 0;
     __mmask8 cr = 0;
 #if defined(__AVX512BW__) && defined(__AVX512VL__)
-    if (cnt == 8) {
+    if (whole) {
       // a whole block by vector loads: the owners and partners, the springs' flags (8 bytes), and
       // (wr, padded by a byte) each owner's three crossing codes as one 32-bit word less its 4th byte
       const __m256i vo = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(own + c0));
@@ -1101,7 +1102,6 @@ void contact_entries_avx512(const double* slots, const std::int32_t* own, const 
       const __mmask8 m0 = static_cast<__mmask8>(nd >= 8 ? 0xFF : (1u << nd) - 1u),
                      m1 = static_cast<__mmask8>(nd >= 16 ? 0xFF : nd <= 8 ? 0 : (1u << (nd - 8)) - 1u),
                      m2 = static_cast<__mmask8>(nd <= 16 ? 0 : (1u << (nd - 16)) - 1u);
-      const bool whole = cnt == 8;
       const __m512d s0 = whole ? _mm512_loadu_pd(sp) : _mm512_maskz_loadu_pd(m0, sp);
       const __m512d s1 = whole ? _mm512_loadu_pd(sp + 8) : _mm512_maskz_loadu_pd(m1, sp + 8);
       const __m512d s2 = whole ? _mm512_loadu_pd(sp + 16) : _mm512_maskz_loadu_pd(m2, sp + 16);
@@ -1144,7 +1144,7 @@ void contact_entries_avx512(const double* slots, const std::int32_t* own, const 
         _mm512_mask_storeu_pd(so_out + 16, m2, sp2);
       }
 #if defined(__AVX512BW__) && defined(__AVX512VL__)
-      if (cnt == 8)
+      if (whole)
         _mm_storel_epi64(reinterpret_cast<__m128i*>(son_out + c0), _mm_maskz_set1_epi8(in, 1));
       else
 #endif
