@@ -527,37 +527,83 @@ void Solver::update_contact_pack(double dmax) {
 // The other side of the half list: for each grain, the entries (of other grains' lists) whose slot
 // is one of its images, sorted by the owner's id and then the image, so that the sum of a grain's
 // forces has an order that depends neither on the grains' indices nor on when the list was built.
+// Each thread counts and places the entries of its part of the owners (the static split), at
+// cursors after those of the threads before it: the same places as a serial fill in the owners'
+// order, then sorted per grain.
 void Solver::build_incoming() {
   ContactList& cl = cl_;
   const GrainPacked& g = gpc_;
   const std::int64_t n = static_cast<std::int64_t>(gr_.size());
-  const int nt = resolve_threads(mdl_.threads);
+  const int nt = threads_for(n, resolve_threads(mdl_.threads));
   const std::size_t ne = cl.slot.size();
-  cl.in_start.assign(static_cast<std::size_t>(n) + 1, 0);
-  for (std::size_t c = 0; c < ne; ++c) ++cl.in_start[g.src[cl.slot[c]] + 1];
-  for (std::int64_t i = 0; i < n; ++i) cl.in_start[i + 1] += cl.in_start[i];
-  std::vector<std::int32_t>& pos = cl.where_o;  // (the list's scratch, kept)
-  pos.assign(cl.in_start.begin(), cl.in_start.end() - 1);
+  cl.in_start.resize(static_cast<std::size_t>(n) + 1);
+  // per thread, each grain's count in that thread's rows, then its cursor (the list's scratch, kept)
+  std::vector<std::int32_t>& cur = cl.where_o;
+  cur.resize(static_cast<std::size_t>(nt) * static_cast<std::size_t>(n));
   std::vector<std::pair<std::int64_t, std::int32_t>>& ent = cl.in_sort;
-  ent.resize(ne);  // (kept with the list's scratch, as pos)
-  for (std::int64_t i = 0; i < n; ++i) {
-    for (std::int32_t c = cl.start[i]; c < cl.start[i + 1]; ++c) {
-      const std::int32_t s = cl.slot[c];
-      ent[pos[g.src[s]]++] = {ContactList::make_key(gr_.id[i], ContactList::key_image(cl.key[s])), c};
-    }
-  }
+  ent.resize(ne);  // (kept with the list's scratch, as cur)
   cl.in_pos.resize(ne);
 #ifdef __AVX512F__
-  // (the owner per entry: read by the vector contact pass only)
-  cl.own.resize(ne);
-#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt))
-  for (std::int64_t i = 0; i < n; ++i)
-    for (std::int32_t c = cl.start[i]; c < cl.start[i + 1]; ++c) cl.own[c] = static_cast<std::int32_t>(i);
+  cl.own.resize(ne);  // (the owner per entry: read by the vector contact pass only)
 #endif
-#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt))
-  for (std::int64_t i = 0; i < n; ++i) {
-    std::sort(ent.begin() + cl.in_start[i], ent.begin() + cl.in_start[i + 1]);
-    for (std::int32_t q = cl.in_start[i]; q < cl.in_start[i + 1]; ++q) cl.in_pos[ent[q].second] = q;
+  const std::int32_t* __restrict SRC = g.src.data();
+  const std::int32_t* __restrict SLOT = cl.slot.data();
+  const std::int32_t* __restrict ST = cl.start.data();
+  const std::int64_t* __restrict KEY = cl.key.data();
+  const Index* __restrict ID = gr_.id.data();
+  std::int32_t* __restrict IS = cl.in_start.data();
+  std::int32_t* __restrict IP = cl.in_pos.data();
+  std::pair<std::int64_t, std::int32_t>* __restrict E = ent.data();
+#pragma omp parallel num_threads(nt)
+  {
+    const int t = omp_thread(), nth = omp_threads();
+    long long ib, ie;
+    static_part(n, t, nth, ib, ie);
+    std::int32_t* __restrict cnt = cur.data() + static_cast<std::size_t>(t) * static_cast<std::size_t>(n);
+    std::fill(cnt, cnt + n, 0);
+    for (std::int32_t c = ST[ib]; c < ST[ie]; ++c) ++cnt[SRC[SLOT[c]]];
+#pragma omp barrier
+#pragma omp for schedule(static)
+    for (std::int64_t j = 0; j < n; ++j) {
+      std::int32_t tot = 0;
+      for (int q = 0; q < nth; ++q) {
+        std::int32_t& v = cur[static_cast<std::size_t>(q) * static_cast<std::size_t>(n) + j];
+        const std::int32_t k = v;
+        v = tot;
+        tot += k;
+      }
+      IS[j + 1] = tot;
+    }
+#pragma omp single
+    {
+      IS[0] = 0;
+      for (std::int64_t j = 0; j < n; ++j) IS[j + 1] += IS[j];
+    }
+    for (std::int64_t i = ib; i < ie; ++i) {
+      const Index idi = ID[i];
+      for (std::int32_t c = ST[i]; c < ST[i + 1]; ++c) {
+        const std::int32_t s = SLOT[c];
+        const std::int32_t j = SRC[s];
+        E[IS[j] + cnt[j]++] = {ContactList::make_key(idi, ContactList::key_image(KEY[s])), c};
+#ifdef __AVX512F__
+        cl.own[c] = static_cast<std::int32_t>(i);
+#endif
+      }
+    }
+#pragma omp barrier
+    // each grain's range by an insertion sort (a few entries; the keys are distinct: an owner
+    // names each image of a grain once)
+#pragma omp for schedule(static)
+    for (std::int64_t j = 0; j < n; ++j) {
+      const std::int32_t b = IS[j], e = IS[j + 1];
+      for (std::int32_t q = b + 1; q < e; ++q) {
+        const std::pair<std::int64_t, std::int32_t> v = E[q];
+        std::int32_t d = q;
+        for (; d > b && E[d - 1].first > v.first; --d) E[d] = E[d - 1];
+        E[d] = v;
+      }
+      for (std::int32_t q = b; q < e; ++q) IP[E[q].second] = q;
+    }
   }
 }
 
