@@ -373,9 +373,14 @@ void Solver::update_contact_pack(double dmax) {
   }
   cl.wrapped = false;
   ScopedTimer tb(prof_["grains.pack/rebuild"]);
-  backup_springs_to_flat();
+  springs_unpend();
   // springs held by the old list: carried to the new one below (the grains keep their indices)
   const bool carry = springs_hot_;
+  // the step's backup holds a copy of the old list's springs: with the carry's rows and partner
+  // ids (below) it takes the old structure over instead of writing its springs out per grain
+  const bool adopt = carry && backup_.valid && backup_.hot;
+  if (adopt && backup_.epoch != cl.epoch) throw Error(Status::SPHDEM_ERR_INTERNAL, "backup: the contact list changed before its springs were saved");
+  if (!adopt) backup_springs_to_flat();
   // (the list's scratch, kept between builds)
   std::vector<std::int32_t>& ostart = cl.old_start;
   std::vector<Index>& opid = cl.old_pid;
@@ -517,6 +522,12 @@ void Solver::update_contact_pack(double dmax) {
     }
   }
   fail.rethrow();
+  if (adopt) {
+    backup_.old_start.swap(ostart);  // (the list's scratch gets the backup's previous rows: no allocation)
+    backup_.old_pid.swap(opid);
+    backup_.hot = false;
+    backup_.rows = true;
+  }
   build_incoming();
   // (the scratch is kept: a bed in motion rebuilds every few dozen steps, and no build allocates
   // once it has grown; the largest build's scratch is held at its peak at any rate. Freeing it
@@ -843,6 +854,30 @@ void Solver::backup_springs_to_flat() {
   springs_flat(backup_.hist_start, backup_.hist_flat);
   cl.spr.swap(backup_.spr); cl.son.swap(backup_.son); cl.pspr.swap(backup_.pspr); cl.pon.swap(backup_.pon);
   backup_.hot = false;
+}
+
+// The springs of a backup that took over a rebuilt list's old rows (Backup::rows), per grain in
+// the flat form: each grain's contacts in the old list's order, then its planes, as springs_flat.
+void Solver::backup_rows_to_flat() {
+  Backup& b = backup_;
+  const std::size_t n = b.old_start.size() - 1, np = mdl_.planes.size();
+  b.hist_start.resize(n + 1);
+  b.hist_start[0] = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    std::int32_t k = 0;
+    for (std::int32_t c = b.old_start[i]; c < b.old_start[i + 1]; ++c) k += b.son[c] ? 1 : 0;
+    for (std::size_t q = 0; q < np; ++q) k += b.pon[i * np + q] ? 1 : 0;
+    b.hist_start[i + 1] = b.hist_start[i] + k;
+  }
+  b.hist_flat.resize(static_cast<std::size_t>(b.hist_start[n]));
+  ContactHistory* out = b.hist_flat.data();
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::int32_t c = b.old_start[i]; c < b.old_start[i + 1]; ++c)
+      if (b.son[c]) *out++ = ContactHistory{b.old_pid[c], b.spr[c]};
+    for (std::size_t q = 0; q < np; ++q)
+      if (b.pon[i * np + q]) *out++ = ContactHistory{-1 - static_cast<Index>(q), b.pspr[i * np + q]};
+  }
+  b.rows = false;
 }
 
 void Solver::stage_grain_pack() {

@@ -1387,6 +1387,7 @@ void Solver::save_backup(bool grain_kick) {
   // the springs, flat: copying one vector per grain was a tenth of a settled bed's step
   g.hist.clear();
   backup_.hot = false;
+  backup_.rows = false;
   if (gr_.hist.empty()) {
     backup_.hist_start.clear();
     backup_.hist_flat.clear();
@@ -1452,6 +1453,7 @@ void Solver::restore_backup() {
     springs_flat(backup_.hist_start, backup_.hist_flat);
     backup_.hot = false;
   }
+  if (backup_.rows) backup_rows_to_flat();  // (the list was rebuilt in the step: its old rows)
   {
     GrainSet& g = backup_.gr;
     gr_.x.swap(g.x); gr_.v.swap(g.v); gr_.a.swap(g.a); gr_.f_contact.swap(g.f_contact);

@@ -470,6 +470,7 @@ class Solver {
   void springs_flat(std::vector<std::int32_t>& st, std::vector<ContactHistory>& flat) const;
   template <class F> void each_hot_spring(std::int64_t i, F&& f) const;
   void backup_springs_to_flat();  // before the list's entries change meaning mid-step
+  void backup_rows_to_flat();     // Backup::rows into the flat form (at a restore)
   void springs_unpend();  // the list's springs back from the backup (Backup::springs_pending)
   void backup_constant_fields(CopyBatch& c);
   void backup_coupling_fields(CopyBatch& c);
@@ -487,6 +488,12 @@ class Solver {
     // it into the flat form above (hot = false)
     bool hot = false;
     std::uint64_t epoch = 0;
+    // or, where a rebuild of the list replaced that structure: the old list's rows (old_start) and
+    // its entries' partner ids (old_pid), which the rebuild computes to carry the springs over,
+    // taken over with spr ... pon as they were ('rows'); written per grain only at a restore
+    bool rows = false;
+    std::vector<std::int32_t> old_start;
+    std::vector<Index> old_pid;
     bool partial = false;   // the grains' ids, masses, sizes, densities and host forces were not copied
     // The fluid's ids and masses change only by a re-sort (a permutation: its order is kept, 4 bytes
     // a particle, not a copy of both, 16) or a removal (then copied, fl_ids; after the step's re-sort
