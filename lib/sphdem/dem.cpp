@@ -381,9 +381,11 @@ void Solver::update_contact_pack(double dmax) {
   const bool adopt = carry && backup_.valid && backup_.hot;
   if (adopt && backup_.epoch != cl.epoch) throw Error(Status::SPHDEM_ERR_INTERNAL, "backup: the contact list changed before its springs were saved");
   if (!adopt) backup_springs_to_flat();
-  // (the list's scratch, kept between builds)
-  std::vector<std::int32_t>& ostart = cl.old_start;
-  std::vector<Index>& opid = cl.old_pid;
+  // (the list's scratch, kept between builds; with adopt the old rows and partner ids are the
+  // backup's own, which holds them once they are complete, before the list changes, so that a
+  // failure later in the build restores from them)
+  std::vector<std::int32_t>& ostart = adopt ? backup_.old_start : cl.old_start;
+  std::vector<Index>& opid = adopt ? backup_.old_pid : cl.old_pid;
   std::vector<Vec3>& ospr = cl.old_spr;
   std::vector<std::uint8_t>& oson = cl.old_son;
   if (carry) {
@@ -394,6 +396,10 @@ void Solver::update_contact_pack(double dmax) {
     const std::int64_t ne = static_cast<std::int64_t>(cl.slot.size());
 #pragma omp parallel for schedule(static) num_threads(threads_for(ne, nt))
     for (std::int64_t c = 0; c < ne; ++c) opid[c] = ContactList::key_id(cl.key[cl.slot[c]]);
+    if (adopt) {
+      backup_.hot = false;
+      backup_.rows = true;
+    }
     ospr.swap(cl.spr);
     oson.swap(cl.son);
   }
@@ -522,12 +528,6 @@ void Solver::update_contact_pack(double dmax) {
     }
   }
   fail.rethrow();
-  if (adopt) {
-    backup_.old_start.swap(ostart);  // (the list's scratch gets the backup's previous rows: no allocation)
-    backup_.old_pid.swap(opid);
-    backup_.hot = false;
-    backup_.rows = true;
-  }
   build_incoming();
   // (the scratch is kept: a bed in motion rebuilds every few dozen steps, and no build allocates
   // once it has grown; the largest build's scratch is held at its peak at any rate. Freeing it
