@@ -319,6 +319,7 @@ void Solver::resolve_model() {
   m.threads = static_cast<int>(p.integer("system/sphSchemes/parallel/threads"));
   m.learned_shares = p.word("system/sphSchemes/parallel/threadShares") == "measured";
   m.sort_interval = static_cast<int>(p.integer("system/sphSchemes/parallel/sortInterval"));
+  m.grain_sort_spread = p.real("system/sphSchemes/parallel/grainSortSpread");
   m.contact_skin = p.real("system/sphSchemes/parallel/contactSkin");
   // (with coupling too: the grains' queries of the fluid's grid visit larger cells with the skin,
   // but in a periodic box the structure was rebuilt at every step anyway while a particle crossing
@@ -1101,14 +1102,20 @@ inline std::uint64_t spread3(std::uint64_t v) {
 // cells above and below a whole layer away (for the grains' contact loop, a layer of a wide bed is
 // larger than the core's cache).
 // Returns false, and leaves order empty, where fewer than a fraction 'tolerance' of the points are
-// out of that order already.
+// out of that order already (a key below the one before it), or where fewer than a fraction
+// 'scattered' of them lie farther than three cells from the point before them in memory: the
+// order then still keeps neighbours close in memory, which is what it is for. (A bed falling or
+// settling leaves the curve's order, its grains crossing cells, but keeps its neighbours: 2000
+// steps of a 50k bed falling from a lattice brought 19 % of its grains out of order and 2.4 % more
+// than three cells from the one before them, against 5.1 % on a bed just sorted and 99.7 % in a
+// random order, which made the step 26 % slower.)
 // nt: threads for the keys and the test (the order does not depend on it).
 bool morton_order(const std::vector<Vec3>& x, double cell, std::vector<std::int32_t>& order, double tolerance,
-                  int nt) {
+                  double scattered, int nt) {
   const std::int64_t n = static_cast<std::int64_t>(x.size());
   const double* __restrict X = vec_data(x);
   double l0 = X[0], l1 = X[1], l2 = X[2];
-  std::int64_t bad = n, descents = 0;
+  std::int64_t bad = n, descents = 0, far = 0;
   const int t = threads_for(n, nt);
 #pragma omp parallel for schedule(static) num_threads(t) reduction(min : l0, l1, l2, bad)
   for (std::int64_t i = 0; i < n; ++i) {
@@ -1135,10 +1142,16 @@ bool morton_order(const std::vector<Vec3>& x, double cell, std::vector<std::int3
   {
 #pragma omp for schedule(static)
     for (std::int64_t i = 0; i < n; ++i) key[i] = {key_of(i), static_cast<std::int32_t>(i)};
-#pragma omp for schedule(static) reduction(+ : descents)
-    for (std::int64_t i = 1; i < n; ++i) descents += key[i].first < key[i - 1].first;
+    const double far2 = 9.0 * cell * cell;
+#pragma omp for schedule(static) reduction(+ : descents, far)
+    for (std::int64_t i = 1; i < n; ++i) {
+      descents += key[i].first < key[i - 1].first;
+      const double a = X[3 * i] - X[3 * i - 3], b = X[3 * i + 1] - X[3 * i - 2], c = X[3 * i + 2] - X[3 * i - 1];
+      far += a * a + b * b + c * c > far2;
+    }
   }
-  if (static_cast<double>(descents) < tolerance * static_cast<double>(n)) {
+  if (static_cast<double>(descents) < tolerance * static_cast<double>(n) ||
+      static_cast<double>(far) < scattered * static_cast<double>(n)) {
     order.clear();
     return false;
   }
@@ -1188,9 +1201,12 @@ void Solver::sort_particles() {
     for (double d : gr_.d) dmax = std::max(dmax, d);
     std::vector<std::int32_t> order;
     // a bed at rest keeps its order: while fewer than 2 % of the grains are out of the curve's
-    // order (a key below the one before it), the permutation of two dozen arrays and of the contact
-    // list is not worth its cost (the decision depends on the state only: a restart makes the same)
-    if (!morton_order(gr_.x, dmax, order, 0.02, resolve_threads(mdl_.threads))) return;
+    // order (a key below the one before it), or fewer than a fraction grainSortSpread (10 %) lie
+    // more than three cells from the grain before them, the permutation of two dozen arrays and of
+    // the contact list is not worth its cost (on a 50k bed, two threads, about 8 ms, five steps'
+    // contact passes; the decision depends on the state only: a restart makes the same)
+    if (!morton_order(gr_.x, dmax, order, 0.02, mdl_.grain_sort_spread, resolve_threads(mdl_.threads))) return;
+    ++grain_resorts_;
     // through one scratch array per type (a new buffer per array and re-sort fragmented the heap of
     // a long run: its peak memory grew with the number of re-sorts)
     std::vector<Vec3>& sv = cl_.r_v3;

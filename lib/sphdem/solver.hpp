@@ -89,6 +89,7 @@ struct Model {
   double rho_ratio_min = 0.7, rho_ratio_max = 1.4, dt_collapse = 1e-3;
   bool backup = true;
   int threads = 0, sort_interval = 20;
+  double grain_sort_spread = 0.1;  // parallel/grainSortSpread
   bool learned_shares = true;  // system/sphSchemes/parallel/threadShares measured
   double fluid_skin = 0.05;                       // neighbourSkin: a fraction of the support 2 h_max
   double contact_skin = 0.1;                      // contact list skin, a fraction of the largest diameter
@@ -133,6 +134,7 @@ class Solver {
   double time() const { return t_; }
   long long step_count() const { return nstep_; }
   long long contact_list_builds() const { return cl_.builds; }  // how often the contact list was rebuilt
+  long long grain_resorts() const { return grain_resorts_; }  // how often the grains were re-sorted
   // how many steps kept the contact list although a grain had crossed a periodic face since its build
   long long contact_list_crossed_reuses() const { return cl_.crossed_reuses; }
   long long fluid_pack_builds() const { return fp_.builds; }     // how often the fluid's neighbour structure was built
@@ -254,6 +256,7 @@ class Solver {
   Index next_id_[3] = {0, 0, 0};
   double t_ = 0;
   long long nstep_ = 0;
+  long long grain_resorts_ = 0;  // re-sorts of the grains that permuted them
   double dt_first_ = 0;
   double dt_pending_ = 0;  // dt of the step under way (predictors)
  public:

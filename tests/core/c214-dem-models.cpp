@@ -9,6 +9,7 @@
 //    contact point is the middle of the overlap, torques are couples).
 //  - DEM sub-stepping: a linear spring-dashpot impact sub-stepped 20 times per step keeps the
 //    closed-form restitution e with 20 times fewer outer steps.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -369,7 +370,11 @@ static void guard_case(int presteps, bool move_grain, int overflow_axis = -1) {
   assert_true(failed);
   if (overflow_velocity) {
     std::printf("  the guard: %s\n", why.c_str());
-    const std::string id = "grain id " + std::to_string(set.id[n / 2]) + " ";
+    // (field_set takes the grains in the order of their ids: the grain thrown is the one with the
+    // (n/2)-th smallest id, whatever its place in the solver's arrays after the re-sorts)
+    std::vector<Index> ids(set.id.begin(), set.id.end());
+    std::nth_element(ids.begin(), ids.begin() + static_cast<std::ptrdiff_t>(n / 2), ids.end());
+    const std::string id = "grain id " + std::to_string(ids[n / 2]) + " ";
     assert_true(why.find(id) != std::string::npos);
     assert_true(why.find(overflow_axis == 0 ? "too far beyond the periodic box" : "left the domain") != std::string::npos);
   }

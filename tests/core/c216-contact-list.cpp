@@ -11,6 +11,7 @@
 // second case moves one grain alone, which the list's reuse test lets go the whole skin; two more
 // hold wall planes (a floor and a tilted roof; one grain falling onto the floor), which the contact
 // pass tests only for the grains that lay within their radius and the skin of one at the build.
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -21,8 +22,10 @@ using namespace sphdem;
 
 // H > 0: the box L x L x H, periodic in x and y only, with the wall planes of test_planes (a floor
 // and a roof tilted along x); else the cube L, periodic on every axis.
+// spread: parallel/grainSortSpread (0: the grains are re-sorted whenever 2 % are out of the cells'
+// order, so that the re-sort every 5 steps carries the list over to a new order often).
 static void setup(Solver& s, double skin, double L, const std::vector<double>& x, const std::vector<double>& dd,
-                  double H = 0.0) {
+                  double H = 0.0, double spread = 0.0) {
   auto& p = s.params();
   p.set_vector("constant/domain/min", Vec3(0, 0, 0));
   p.set_vector("constant/domain/max", Vec3(L, L, H > 0 ? H : L));
@@ -41,6 +44,7 @@ static void setup(Solver& s, double skin, double L, const std::vector<double>& x
   p.set_real("constant/physicsProperties/contacts/friction/coefficient", 0.5);
   p.set_real("system/sphSchemes/parallel/contactSkin", skin);
   p.set_integer("system/sphSchemes/parallel/sortInterval", 5);
+  p.set_real("system/sphSchemes/parallel/grainSortSpread", spread);
   p.set_bool("system/controlDict/adjustTimeStep", false);
   p.set_real("system/controlDict/deltaT", 1e-5);
   std::vector<double> rr(dd.size(), 2500.0);
@@ -110,6 +114,8 @@ static void test_list_matches_search(void**) {
               "kept across a periodic crossing in %lld steps\n",
               n, worst, fscale, contacts, a.contact_list_builds(), b.contact_list_builds(),
               a.contact_list_crossed_reuses());
+  std::printf("  the grains re-sorted %lld times (the list carried over to the new order)\n", a.grain_resorts());
+  assert_true(a.grain_resorts() >= 3);
   assert_true(contacts > 60 * static_cast<long long>(n));  // dense: most grains touch something every step
   // the list was reused between rebuilds, and rebuilt (random walk)
   assert_true(a.contact_list_builds() > 5 && a.contact_list_builds() < 30);
@@ -264,8 +270,57 @@ static void test_grain_onto_plane(void**) {
   assert_true(worst == 0.0);
 }
 
+// The grains' re-sort (every sortInterval steps) permutes them only where their order has lost its
+// locality: a lattice of 20 x 20 x 5 grains (1.05 d apart, not touching) added in a random order is
+// re-sorted at the first re-sort step, after which each grain in memory lies near the one before it;
+// the same lattice added row by row (out of the cells' Morton order, but each grain next to the one
+// before it but at the rows' ends) is left as it is, and re-sorted with grainSortSpread 0.
+static double far_fraction(const Solver& s, double reach) {
+  const auto& g = s.grains();
+  std::size_t far = 0;
+  for (std::size_t i = 1; i < g.size(); ++i) far += (g.x[i] - g.x[i - 1]).norm() > reach ? 1 : 0;
+  return static_cast<double>(far) / static_cast<double>(g.size());
+}
+
+static void test_resort_rule(void**) {
+  const double d = 1e-3, a0 = 1.05 * d, L = 21 * a0;
+  std::vector<double> rows, dd;
+  for (int k = 0; k < 5; ++k)
+    for (int j = 0; j < 20; ++j)
+      for (int i = 0; i < 20; ++i) {
+        rows.insert(rows.end(), {(i + 0.5) * a0, (j + 0.5) * a0, (k + 0.5) * a0});
+        dd.push_back(d);
+      }
+  const std::size_t n = dd.size();
+  std::vector<std::size_t> perm(n);
+  for (std::size_t i = 0; i < n; ++i) perm[i] = i;
+  std::mt19937 rng(11);
+  std::shuffle(perm.begin(), perm.end(), rng);
+  std::vector<double> shuffled(3 * n);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int c = 0; c < 3; ++c) shuffled[3 * i + c] = rows[3 * perm[i] + c];
+  Solver a, b, c;
+  setup(a, 0.3, L, shuffled, dd, 0.0, 0.1);
+  setup(b, 0.3, L, rows, dd, 0.0, 0.1);
+  setup(c, 0.3, L, rows, dd, 0.0, 0.0);
+  const double far_a0 = far_fraction(a, 3 * d), far_b0 = far_fraction(b, 3 * d);
+  for (int k = 0; k < 5; ++k)
+    for (Solver* s : {&a, &b, &c}) s->step_once();
+  std::printf("re-sort: random order (%.3f of the grains more than 3 d from the one before them) re-sorted %lld "
+              "time(s), then %.3f; rows (%.3f) re-sorted %lld time(s), %lld with grainSortSpread 0\n",
+              far_a0, a.grain_resorts(), far_fraction(a, 3 * d), far_b0, b.grain_resorts(), c.grain_resorts());
+  assert_true(far_a0 > 0.9);
+  assert_true(a.grain_resorts() == 1);
+  assert_true(far_fraction(a, 3 * d) < 0.1);
+  assert_true(far_b0 < 0.1);
+  assert_true(b.grain_resorts() == 0);
+  for (std::size_t i = 0; i < n; ++i) assert_true(b.grains().id[i] == b.grains().id[0] + static_cast<Index>(i));
+  assert_true(c.grain_resorts() == 1);
+}
+
 int main() {
   const struct CMUnitTest tests[] = {cmocka_unit_test(test_list_matches_search), cmocka_unit_test(test_one_grain_moving),
-                                     cmocka_unit_test(test_planes), cmocka_unit_test(test_grain_onto_plane)};
+                                     cmocka_unit_test(test_planes), cmocka_unit_test(test_grain_onto_plane),
+                                     cmocka_unit_test(test_resort_rule)};
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
