@@ -327,10 +327,10 @@ std::vector<ParamSpec> build_specs() {
   v.push_back(I("system/sphSchemes/parallel/sortInterval", "20", 1, 1e9, "core",
                 "re-sort particles in cell order every this many steps (memory locality)"));
   v.push_back(R("system/sphSchemes/parallel/grainSortSpread", D0, "-", "0.1", 0, 1, "grains",
-                "at those steps the grains are re-sorted only where at least 2 % of them are out of the "
-                "cells' order and at least this fraction lies more than three cells from the grain before "
-                "them in memory (a bed that falls or settles keeps its neighbours near in memory; 0: "
-                "whenever 2 % are out of order)"));
+                "at the re-sort steps (sortInterval) the grains are permuted only where at least 2 % of "
+                "them are out of the cells' order and at least this fraction lies more than three cells "
+                "from the grain before them in memory (a bed that falls or settles keeps its neighbours "
+                "near in memory; 0: whenever 2 % are out of order)"));
   // ---- system/controlDict: the run ------------------------------------------------------------
   v.push_back(S("system/controlDict/application", "sphdemRun", "runner",
                 "the solver application (informative)"));
