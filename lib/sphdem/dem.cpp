@@ -629,7 +629,26 @@ void Solver::remap_contact_list(const std::vector<std::int32_t>& order) {
     ++grain_gen_;
     return;
   }
-  backup_springs_to_flat();
+  const int nt = resolve_threads(mdl_.threads);
+  const std::int64_t nn = static_cast<std::int64_t>(n);
+  const int tn = threads_for(nn, nt);
+  springs_unpend();
+  // the step's backup holds a copy of the springs in the list's entries: it takes the rows as
+  // they are and their partner ids (by the slots' keys, which name ids), as at a rebuild, once they
+  // are complete and before the list changes
+  if (springs_hot_ && backup_.valid && backup_.hot) {
+    if (backup_.epoch != cl.epoch) throw Error(Status::SPHDEM_ERR_INTERNAL, "backup: the contact list changed before its springs were saved");
+    backup_.old_start = cl.start;
+    const std::int64_t ne = static_cast<std::int64_t>(cl.slot.size());
+    backup_.old_pid.resize(static_cast<std::size_t>(ne));
+    Index* __restrict PID = backup_.old_pid.data();
+#pragma omp parallel for schedule(static) num_threads(threads_for(ne, nt))
+    for (std::int64_t c = 0; c < ne; ++c) PID[c] = ContactList::key_id(cl.key[cl.slot[c]]);
+    backup_.hot = false;
+    backup_.rows = true;
+  } else {
+    backup_springs_to_flat();
+  }
   ++cl.epoch;
   GrainPacked& g = gpc_;
   // natural slots: the owned grains' slots follow them (slot o becomes inv[o]), the images keep
@@ -645,18 +664,8 @@ void Solver::remap_contact_list(const std::vector<std::int32_t>& order) {
   slot.resize(cl.slot.size());
   xr.resize(n);
   std::vector<std::uint8_t> npl(n);
-  for (std::size_t i = 0; i < n; ++i) inv[order[i]] = static_cast<std::int32_t>(i);
-  const std::int32_t ni = static_cast<std::int32_t>(n);
-  auto new_slot = [&](std::int32_t s) { return s < ni ? inv[s] : s; };
-  for (std::size_t c = n; c < g.cand.size(); ++c) g.cand[c].src = inv[g.cand[c].src];
-  for (std::size_t s = 0; s < g.src.size(); ++s) g.src[s] = s < n ? static_cast<std::int32_t>(s) : inv[g.src[s]];
-  // the owned slots' constant part from the permuted grains (the rest is filled every step)
-  for (std::size_t i = 0; i < n; ++i) g.cs[i].set_grain(gr_.d[i], gr_.m[i]);
-  {
-    std::vector<Index>& tmp = cl.old_pid;
-    tmp.assign(cl.key.begin(), cl.key.begin() + ni);
-    for (std::size_t i = 0; i < n; ++i) cl.key[i] = tmp[order[i]];
-  }
+  std::vector<Index>& tmp = cl.old_pid;
+  tmp.assign(cl.key.begin(), cl.key.begin() + nn);
   const bool hot = springs_hot_;
   std::vector<Vec3>& spr = cl.old_spr;
   std::vector<std::uint8_t>& son = cl.old_son;
@@ -664,32 +673,55 @@ void Solver::remap_contact_list(const std::vector<std::int32_t>& order) {
     spr.resize(cl.spr.size());
     son.resize(cl.son.size());
   }
+  const std::size_t np = mdl_.planes.size();
+  std::vector<Vec3>& ps = cl.r_v3b;
+  std::vector<std::uint8_t>& po = cl.r_u8;
+  if (hot) {
+    ps.resize(cl.pspr.size());
+    po.resize(cl.pon.size());
+  }
+  // (from here nothing allocates)
+  const std::int32_t* __restrict ORD = order.data();
+  std::int32_t* __restrict INV = inv.data();
+  const std::int32_t ni = static_cast<std::int32_t>(n);
   start[0] = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::int32_t o = order[i];
-    xr[i] = cl.x_ref[o];
-    npl[i] = cl.near_plane[o];
-    const std::int32_t b = cl.start[o], e = cl.start[o + 1];
-    for (std::int32_t c = b; c < e; ++c) slot[start[i] + (c - b)] = new_slot(cl.slot[c]);
-    if (hot) {
-      std::copy(cl.spr.begin() + b, cl.spr.begin() + e, spr.begin() + start[i]);
-      std::copy(cl.son.begin() + b, cl.son.begin() + e, son.begin() + start[i]);
+  for (std::size_t i = 0; i < n; ++i) start[i + 1] = start[i] + (cl.start[ORD[i] + 1] - cl.start[ORD[i]]);
+  const std::int64_t ncand = static_cast<std::int64_t>(g.cand.size()), nsrc = static_cast<std::int64_t>(g.src.size());
+#pragma omp parallel num_threads(tn)
+  {
+#pragma omp for schedule(static)
+    for (std::int64_t i = 0; i < nn; ++i) INV[ORD[i]] = static_cast<std::int32_t>(i);
+    // (the barrier: inv is complete)
+#pragma omp for schedule(static) nowait
+    for (std::int64_t c = nn; c < ncand; ++c) g.cand[c].src = INV[g.cand[c].src];
+#pragma omp for schedule(static) nowait
+    for (std::int64_t q = 0; q < nsrc; ++q) g.src[q] = q < nn ? static_cast<std::int32_t>(q) : INV[g.src[q]];
+#pragma omp for schedule(static) nowait
+    for (std::int64_t i = 0; i < nn; ++i) {
+      const std::int32_t o = ORD[i];
+      // the owned slots' constant part from the permuted grains (the rest is filled every step)
+      g.cs[i].set_grain(gr_.d[i], gr_.m[i]);
+      cl.key[i] = tmp[o];
+      xr[i] = cl.x_ref[o];
+      npl[i] = cl.near_plane[o];
+      const std::int32_t b = cl.start[o], e = cl.start[o + 1];
+      for (std::int32_t c = b; c < e; ++c) {
+        const std::int32_t sl = cl.slot[c];
+        slot[start[i] + (c - b)] = sl < ni ? INV[sl] : sl;
+      }
+      if (hot) {
+        std::copy(cl.spr.begin() + b, cl.spr.begin() + e, spr.begin() + start[i]);
+        std::copy(cl.son.begin() + b, cl.son.begin() + e, son.begin() + start[i]);
+        for (std::size_t q = 0; q < np; ++q) {
+          ps[i * np + q] = cl.pspr[o * np + q];
+          po[i * np + q] = cl.pon[o * np + q];
+        }
+      }
     }
-    start[i + 1] = start[i] + (e - b);
   }
   if (hot) {
     cl.spr.swap(spr);
     cl.son.swap(son);
-    const std::size_t np = mdl_.planes.size();
-    std::vector<Vec3>& ps = cl.r_v3b;
-    std::vector<std::uint8_t>& po = cl.r_u8;
-    ps.resize(cl.pspr.size());
-    po.resize(cl.pon.size());
-    for (std::size_t i = 0; i < n; ++i)
-      for (std::size_t q = 0; q < np; ++q) {
-        ps[i * np + q] = cl.pspr[order[i] * np + q];
-        po[i * np + q] = cl.pon[order[i] * np + q];
-      }
     cl.pspr.swap(ps);
     cl.pon.swap(po);
     hist_mirrored_ = false;

@@ -21,7 +21,7 @@
 //
 // The measured phase starts after `warmup` further steps (default 20, the same after a settle and
 // after a load).
-// Usage: bench_settle nx=25 ny=25 nz=16 nsettle=3000 nrun=2000 warmup=20 threads=1 [skin=S] [restitution=E] [shares=equal] [save=F | load=F] [final=F]
+// Usage: bench_settle nx=25 ny=25 nz=16 nsettle=3000 nrun=2000 warmup=20 threads=1 [skin=S] [sortspread=F] [restitution=E] [shares=equal] [save=F | load=F] [final=F]
 // (skin: the contact list's skin as a fraction of d; LAMMPS's input has 0.2, the solver's default is 0.1;
 // restitution: the dashpot of each pair from a restitution coefficient, as a DEM input usually gives
 // it, instead of the constant that matches LAMMPS: not the peer's workload)
@@ -85,6 +85,7 @@ int main(int argc, char** argv) {
   const std::string final_file = a.str("final", "");  // the state after the measured steps (comparisons)
   const int warmup = static_cast<int>(a.integer("warmup", 20));
   const double skin = a.real("skin", -1.0);  // contactSkin (fraction of d); default: the solver's
+  const double spread = a.real("sortspread", -1.0);  // grainSortSpread; default: the solver's
   const double restitution = a.real("restitution", 0.0);  // > 0: the dashpot from e per pair instead
   const std::string shares = a.str("shares", "measured");  // system/sphSchemes/parallel/threadShares
   a.check_unused();
@@ -117,6 +118,7 @@ int main(int argc, char** argv) {
   SPHDEM_CHECK(s, sphdem_param_set_int(s, "system/sphSchemes/parallel/threads", threads));
   SPHDEM_CHECK(s, sphdem_param_set_word(s, "system/sphSchemes/parallel/threadShares", shares.c_str()));
   if (skin >= 0) SPHDEM_CHECK(s, sphdem_param_set_real(s, "system/sphSchemes/parallel/contactSkin", skin));
+  if (spread >= 0) SPHDEM_CHECK(s, sphdem_param_set_real(s, "system/sphSchemes/parallel/grainSortSpread", spread));
   if (!load.empty()) {
     SPHDEM_CHECK(s, sphdem_particles_read(s, load.c_str()));
   } else {

@@ -250,6 +250,10 @@ static void friction_pile_setup(Solver& s) {
   p.set_real("constant/physicsProperties/contacts/restitution", 0.4);
   p.set_real("constant/physicsProperties/contacts/friction/coefficient", 0.5);
   p.set_real("constant/physicsProperties/contacts/rollingResistance/coefficient", 0.02);
+  // re-sorted whenever 2 % of the grains are out of the cells' order (a pile this small keeps its
+  // neighbours near in memory, which by default leaves it unsorted): the guard's cases include a
+  // failing step that re-sorts
+  p.set_real("system/sphSchemes/parallel/grainSortSpread", 0.0);
 }
 static std::size_t add_friction_pile(Solver& s, unsigned seed, int layers) {
   std::vector<double> x, dd, rr;
@@ -361,6 +365,7 @@ static void guard_case(int presteps, bool move_grain, int overflow_axis = -1) {
   const GrainSet set = a.grains();  // (what the host set: the velocity restored is this one)
   bool failed = false;
   std::string why;
+  const long long resorts = a.grain_resorts();
   try {
     a.step_once();
   } catch (const NumericError& e) {
@@ -368,6 +373,9 @@ static void guard_case(int presteps, bool move_grain, int overflow_axis = -1) {
     why = e.what();
   }
   assert_true(failed);
+  // (the re-sort's case: the failing step did permute the grains and their list)
+  const bool resorted = a.grain_resorts() > resorts;
+  if (presteps % 20 == 19 && !overflow_velocity) assert_true(resorted);
   if (overflow_velocity) {
     std::printf("  the guard: %s\n", why.c_str());
     // (field_set takes the grains in the order of their ids: the grain thrown is the one with the
@@ -397,7 +405,7 @@ static void guard_case(int presteps, bool move_grain, int overflow_axis = -1) {
     }
   }
   std::printf("guard (%s): pile of %zu grains with %zu springs restored bitwise after a host %s that overflows\n",
-              move_grain ? "the failing step rebuilds the list" : (presteps % 20 == 19 ? "the failing step re-sorts" : "the list kept"),
+              move_grain ? "the failing step rebuilds the list" : (resorted ? "the failing step re-sorts" : "the list kept"),
               n, springs,
               overflow_axis == 0 ? "velocity along the periodic x (the step fails before its contact pass)"
                                  : (overflow_axis == 2 ? "velocity out of the domain" : "force"));
