@@ -73,6 +73,9 @@ static std::vector<double> run_grains(int threads, bool skewed = false) {
   p.set_real("constant/physicsProperties/contacts/rollingResistance/coefficient", 0.1);
   p.set_integer("system/sphSchemes/parallel/threads", threads);
   p.set_integer("system/sphSchemes/parallel/sortInterval", 7);
+  // (re-sorted whenever 2 % are out of the cells' order: a lattice added row by row keeps its
+  // neighbours near in memory, which by default leaves it unsorted)
+  p.set_real("system/sphSchemes/parallel/grainSortSpread", 0.0);
   p.set_bool("system/controlDict/adjustTimeStep", false);
   p.set_real("system/controlDict/deltaT", 2e-5);
   std::mt19937 rng(3);
@@ -90,6 +93,7 @@ static std::vector<double> run_grains(int threads, bool skewed = false) {
   s.initialize();
   if (skewed) skew_all(s);
   for (int n = 0; n < 150; ++n) s.step_once();
+  assert_true(s.grain_resorts() >= 3);  // (the list carried over to new grain orders)
   std::vector<double> out;
   const std::size_t N = s.count(Phase::Grain);
   for (const char* f : {"position", "velocity", "contactForce"}) {
