@@ -373,33 +373,18 @@ void Solver::update_contact_pack(double dmax) {
   }
   cl.wrapped = false;
   ScopedTimer tb(prof_["grains.pack/rebuild"]);
-  springs_unpend();
   // springs held by the old list: carried to the new one below (the grains keep their indices)
   const bool carry = springs_hot_;
-  // the step's backup holds a copy of the old list's springs: with the carry's rows and partner
-  // ids (below) it takes the old structure over instead of writing its springs out per grain
-  const bool adopt = carry && backup_.valid && backup_.hot;
-  if (adopt && backup_.epoch != cl.epoch) throw Error(Status::SPHDEM_ERR_INTERNAL, "backup: the contact list changed before its springs were saved");
-  if (!adopt) backup_springs_to_flat();
-  // (the list's scratch, kept between builds; with adopt the old rows and partner ids are the
-  // backup's own, which holds them once they are complete, before the list changes, so that a
-  // failure later in the build restores from them)
+  if (carry && static_cast<std::int64_t>(cl.start.size()) != n + 1)
+    throw Error(Status::SPHDEM_ERR_INTERNAL, "contact list: the springs' list does not cover the grains");
+  // the carry reads the old rows and their partner ids: the backup's, where it took them
+  const bool adopt = backup_takes_rows();
   std::vector<std::int32_t>& ostart = adopt ? backup_.old_start : cl.old_start;
   std::vector<Index>& opid = adopt ? backup_.old_pid : cl.old_pid;
   std::vector<Vec3>& ospr = cl.old_spr;
   std::vector<std::uint8_t>& oson = cl.old_son;
   if (carry) {
-    if (static_cast<std::int64_t>(cl.start.size()) != n + 1)
-      throw Error(Status::SPHDEM_ERR_INTERNAL, "contact list: the springs' list does not cover the grains");
-    ostart = cl.start;
-    opid.resize(cl.slot.size());
-    const std::int64_t ne = static_cast<std::int64_t>(cl.slot.size());
-#pragma omp parallel for schedule(static) num_threads(threads_for(ne, nt))
-    for (std::int64_t c = 0; c < ne; ++c) opid[c] = ContactList::key_id(cl.key[cl.slot[c]]);
-    if (adopt) {
-      backup_.hot = false;
-      backup_.rows = true;
-    }
+    if (!adopt) list_rows(ostart, opid);  // (the list's scratch, kept between builds)
     ospr.swap(cl.spr);
     oson.swap(cl.son);
   }
@@ -629,26 +614,9 @@ void Solver::remap_contact_list(const std::vector<std::int32_t>& order) {
     ++grain_gen_;
     return;
   }
-  const int nt = resolve_threads(mdl_.threads);
   const std::int64_t nn = static_cast<std::int64_t>(n);
-  const int tn = threads_for(nn, nt);
-  springs_unpend();
-  // the step's backup holds a copy of the springs in the list's entries: it takes the rows as
-  // they are and their partner ids (by the slots' keys, which name ids), as at a rebuild, once they
-  // are complete and before the list changes
-  if (springs_hot_ && backup_.valid && backup_.hot) {
-    if (backup_.epoch != cl.epoch) throw Error(Status::SPHDEM_ERR_INTERNAL, "backup: the contact list changed before its springs were saved");
-    backup_.old_start = cl.start;
-    const std::int64_t ne = static_cast<std::int64_t>(cl.slot.size());
-    backup_.old_pid.resize(static_cast<std::size_t>(ne));
-    Index* __restrict PID = backup_.old_pid.data();
-#pragma omp parallel for schedule(static) num_threads(threads_for(ne, nt))
-    for (std::int64_t c = 0; c < ne; ++c) PID[c] = ContactList::key_id(cl.key[cl.slot[c]]);
-    backup_.hot = false;
-    backup_.rows = true;
-  } else {
-    backup_springs_to_flat();
-  }
+  const int tn = threads_for(nn, resolve_threads(mdl_.threads));
+  backup_takes_rows();
   ++cl.epoch;
   GrainPacked& g = gpc_;
   // natural slots: the owned grains' slots follow them (slot o becomes inv[o]), the images keep
@@ -888,8 +856,38 @@ void Solver::backup_springs_to_flat() {
   backup_.hot = false;
 }
 
-// The springs of a backup that took over a rebuilt list's old rows (Backup::rows), per grain in
-// the flat form: each grain's contacts in the old list's order, then its planes, as springs_flat.
+// The list's rows (start) and each entry's partner id (the slot's key names it, so this holds also
+// while the grains' arrays are being permuted).
+void Solver::list_rows(std::vector<std::int32_t>& st, std::vector<Index>& pid) const {
+  const ContactList& cl = cl_;
+  st = cl.start;
+  const std::int64_t ne = static_cast<std::int64_t>(cl.slot.size());
+  pid.resize(static_cast<std::size_t>(ne));
+  Index* __restrict PID = pid.data();
+#pragma omp parallel for schedule(static) num_threads(threads_for(ne, resolve_threads(mdl_.threads)))
+  for (std::int64_t c = 0; c < ne; ++c) PID[c] = ContactList::key_id(cl.key[cl.slot[c]]);
+}
+
+// Before the list's entries change meaning (a rebuild, a re-sort's remap): where the step's backup
+// holds a copy of the springs in the list's entries, it takes the list's rows and partner ids
+// (Backup::rows: written per grain only at a restore), once they are complete and before the list
+// changes, so that a failure later restores from them; else its springs go to the flat form.
+// Returns whether it took them.
+bool Solver::backup_takes_rows() {
+  springs_unpend();
+  if (!(springs_hot_ && backup_.valid && backup_.hot)) {
+    backup_springs_to_flat();
+    return false;
+  }
+  if (backup_.epoch != cl_.epoch) throw Error(Status::SPHDEM_ERR_INTERNAL, "backup: the contact list changed before its springs were saved");
+  list_rows(backup_.old_start, backup_.old_pid);
+  backup_.hot = false;
+  backup_.rows = true;
+  return true;
+}
+
+// The springs of a backup that took over a list's old rows (Backup::rows), per grain in the flat
+// form: each grain's contacts in the old list's order, then its planes, as springs_flat.
 void Solver::backup_rows_to_flat() {
   Backup& b = backup_;
   const std::size_t n = b.old_start.size() - 1, np = mdl_.planes.size();

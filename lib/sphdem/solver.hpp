@@ -474,6 +474,8 @@ class Solver {
   template <class F> void each_hot_spring(std::int64_t i, F&& f) const;
   void backup_springs_to_flat();  // before the list's entries change meaning mid-step
   void backup_rows_to_flat();     // Backup::rows into the flat form (at a restore)
+  void list_rows(std::vector<std::int32_t>& st, std::vector<Index>& pid) const;  // the list's rows, partner ids
+  bool backup_takes_rows();       // before the list changes: the backup takes its rows (Backup::rows) or goes flat
   void springs_unpend();  // the list's springs back from the backup (Backup::springs_pending)
   void backup_constant_fields(CopyBatch& c);
   void backup_coupling_fields(CopyBatch& c);
