@@ -3,8 +3,9 @@
 // tangential friction with history (Cundall-Strack spring and Coulomb limit) and rolling
 // resistance (constant torque), both of which make the grains rotate; DEM sub-stepping.
 #include <algorithm>
-#include <cstring>
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <type_traits>
 
 #ifdef __AVX512F__
@@ -259,19 +260,26 @@ inline void deinterleave3(__m512d s0, __m512d s1, __m512d s2, __m512d& x, __m512
   y = _mm512_permutex2var_pd(_mm512_permutex2var_pd(s0, iy1, s1), iy2, s2);
   z = _mm512_permutex2var_pd(_mm512_permutex2var_pd(s0, iz1, s1), iz2, s2);
 }
+// lane-wise max and min by compare and blend (g++ 12's _mm512_max_pd and _mm512_min_pd warn of
+// their undefined pass-through operand)
+inline __m512d vmax(__m512d a, __m512d b) { return _mm512_mask_blend_pd(_mm512_cmp_pd_mask(b, a, _CMP_GT_OQ), a, b); }
+inline __m512d vmin(__m512d a, __m512d b) { return _mm512_mask_blend_pd(_mm512_cmp_pd_mask(b, a, _CMP_LT_OQ), a, b); }
 #endif
 }  // namespace
 
 // The contacts' packing and Verlet list: reused (positions and velocities refreshed) while the two
-// grains that moved most since the last build have moved by less than the skin together: a pair
-// left out of the list was then r_i + r_j + skin apart or more, and its two grains have closed that
-// gap by at most the sum of their displacements, so that no pair closer than r_i + r_j now can be
-// missing from it (the usual test, every grain within skin/2, is the case of two equal largest
-// displacements; a grain and its own periodic image keep their distance). A grain that crossed a
-// periodic face has moved by a box length, which the test takes off; any change of the grains'
-// indices or sizes forces the rebuild. The forces do not depend on when the list was built (each
-// grain sums its entries in the order of the partners' keys, the entries out of contact adding
-// nothing).
+// grains that moved most since the last build, relative to their common displacement u (any vector
+// will do; the test takes the centre of the displacements' box), have moved by less than the skin
+// together: a pair left out of the list was then r_i + r_j + skin apart or more, and its two grains
+// have closed that gap by at most |d_i - d_j| <= |d_i - u| + |d_j - u|, so that no pair closer than
+// r_i + r_j now can be missing from it (the usual test, every grain within skin/2, is the case of
+// u = 0 and two equal largest displacements; a grain and its own periodic image keep their
+// distance). Each grain's own displacement stays below the clearance from the wall planes that the
+// grains left out of the planes' test had at the build, and below a quarter of each periodic length.
+// A grain that crossed a periodic face has moved by a box length, which the test takes off; any
+// change of the grains' indices or sizes forces the rebuild. The forces do not depend on when the
+// list was built (each grain sums its entries in the order of the partners' keys, the entries out
+// of contact adding nothing).
 void Solver::update_contact_pack(double dmax) {
   ContactList& cl = cl_;
   const std::int64_t n = static_cast<std::int64_t>(gr_.size());
@@ -283,7 +291,15 @@ void Solver::update_contact_pack(double dmax) {
     // the displacement since the build, less the box lengths of the periodic faces crossed (a
     // grain moves by less than a box length between builds: |x - x_ref| < L on each axis)
     const Vec3 L = box_.length();
+    // Two grains' relative displacement d_i - d_j is (d_i - u) - (d_j - u) for any vector u: the
+    // test takes the two largest |d - u| (u the centre of the box that held the displacements at
+    // the step before), so that a packing that moves as a whole, or compacts (its top sinking, its
+    // floor at rest), keeps its list; each grain's own |d| is bounded apart (below).
     Top2 m2;
+    double raw = 0;  // the largest |d|^2
+    constexpr double inf = std::numeric_limits<double>::infinity();
+    double lo[3] = {inf, inf, inf}, hi[3] = {-inf, -inf, -inf};  // the box of the displacements
+    const double u[3] = {cl.u_shift[0], cl.u_shift[1], cl.u_shift[2]};
     int crossed = 0;
     const bool per[3] = {box_.periodic[0], box_.periodic[1], box_.periodic[2]};
     const double len[3] = {L[0], L[1], L[2]};
@@ -292,8 +308,8 @@ void Solver::update_contact_pack(double dmax) {
     std::int8_t* __restrict W = cl.wrap.data();
     const double* __restrict X = vec_data(gr_.x);
     const double* __restrict XR = vec_data(cl.x_ref);
-    auto scalar = [&](std::int64_t i, Top2& top, int& cr) {
-      double s2 = 0;
+    auto scalar = [&](std::int64_t i, Top2& top, double& rw, double* l, double* h, int& cr) {
+      double s2 = 0, su = 0;
       for (int ax = 0; ax < 3; ++ax) {
         double d = X[3 * i + ax] - XR[3 * i + ax];
         int k = 0;
@@ -304,10 +320,15 @@ void Solver::update_contact_pack(double dmax) {
         }
         W[3 * i + ax] = static_cast<std::int8_t>(k);
         s2 += d * d;
+        const double e = d - u[ax];
+        su += e * e;
+        l[ax] = std::min(l[ax], d);
+        h[ax] = std::max(h[ax], d);
       }
-      top.add(s2);
+      rw = std::max(rw, s2);
+      top.add(su);
     };
-#pragma omp parallel num_threads(threads_for(n, nt)) reduction(top2 : m2) reduction(| : crossed)
+#pragma omp parallel num_threads(threads_for(n, nt)) reduction(top2 : m2) reduction(max : raw, hi[:3]) reduction(min : lo[:3]) reduction(| : crossed)
     {
       long long ib, ie;  // (the static split of the loops over the grains)
       static_part(n, omp_thread(), omp_threads(), ib, ie);
@@ -329,6 +350,9 @@ void Solver::update_contact_pack(double dmax) {
         Lv[j] = _mm512_load_pd(lv);
         Pm[j] = static_cast<__mmask8>(pm);
       }
+      const __m512d ux = _mm512_set1_pd(u[0]), uy = _mm512_set1_pd(u[1]), uz = _mm512_set1_pd(u[2]);
+      const __m512d pinf = _mm512_set1_pd(inf), minf = _mm512_set1_pd(-inf);
+      __m512d vraw = zero, vlo[3] = {pinf, pinf, pinf}, vhi[3] = {minf, minf, minf};
       for (; i + 8 <= ie; i += 8) {
         __m512d d[3];
         __mmask8 w[3];
@@ -350,7 +374,12 @@ void Solver::update_contact_pack(double dmax) {
         }
         __m512d dx, dy, dz;
         deinterleave3(d[0], d[1], d[2], dx, dy, dz);
-        const __m512d s2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+        vraw = vmax(vraw, _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz)));
+        vlo[0] = vmin(vlo[0], dx); vhi[0] = vmax(vhi[0], dx);
+        vlo[1] = vmin(vlo[1], dy); vhi[1] = vmax(vhi[1], dy);
+        vlo[2] = vmin(vlo[2], dz); vhi[2] = vmax(vhi[2], dz);
+        const __m512d ex = _mm512_sub_pd(dx, ux), ey = _mm512_sub_pd(dy, uy), ez = _mm512_sub_pd(dz, uz);
+        const __m512d s2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(ex, ex), _mm512_mul_pd(ey, ey)), _mm512_mul_pd(ez, ez));
         const __mmask8 above = _mm512_cmp_pd_mask(s2, _mm512_set1_pd(m2.b), _CMP_GT_OQ);
         if (above) {
           alignas(64) double v[8];
@@ -359,10 +388,30 @@ void Solver::update_contact_pack(double dmax) {
             if ((above >> l) & 1u) m2.add(v[l]);
         }
       }
+      {  // (through memory: g++ 12's _mm512_reduce_*, like its _mm512_max_pd, warn of undefined lanes)
+        alignas(64) double t[4][8];
+        _mm512_store_pd(t[0], vraw);
+        for (int l = 0; l < 8; ++l) raw = std::max(raw, t[0][l]);
+        for (int ax = 0; ax < 3; ++ax) {
+          _mm512_store_pd(t[1], vlo[ax]);
+          _mm512_store_pd(t[2], vhi[ax]);
+          for (int l = 0; l < 8; ++l) {
+            lo[ax] = std::min(lo[ax], t[1][l]);
+            hi[ax] = std::max(hi[ax], t[2][l]);
+          }
+        }
+      }
 #endif
-      for (; i < ie; ++i) scalar(i, m2, crossed);
+      for (; i < ie; ++i) scalar(i, m2, raw, lo, hi, crossed);
     }
-    reuse = std::sqrt(m2.a) + std::sqrt(m2.b) <= skin;
+    // each grain's own displacement: below the clearance that the grains left out of the planes'
+    // test had from every plane at the build, and below a quarter of each periodic length, so that a
+    // grain's displacement is the nearest image's (the crossings' count above) however long the list stands
+    double lim = cl.plane_clear;
+    for (int ax = 0; ax < 3; ++ax)
+      if (per[ax]) lim = std::min(lim, 0.25 * len[ax]);
+    reuse = std::sqrt(m2.a) + std::sqrt(m2.b) <= skin && std::sqrt(raw) <= lim;
+    for (int ax = 0; ax < 3; ++ax) cl.u_shift[ax] = n > 0 ? 0.5 * (lo[ax] + hi[ax]) : 0.0;
     cl.wrapped = crossed != 0;
     if (reuse && cl.wrapped) ++cl.crossed_reuses;
   }
@@ -394,6 +443,7 @@ void Solver::update_contact_pack(double dmax) {
   cl.dmax = dmax;
   cl.gen = grain_gen_;
   cl.x_ref = gr_.x;
+  cl.u_shift[0] = cl.u_shift[1] = cl.u_shift[2] = 0;
   {
     // (the margin: the contact pass's test of a grain near a plane takes r (1 + 1e-9); 1e-9 r more
     // for the rounding of the two distances)
@@ -401,13 +451,24 @@ void Solver::update_contact_pack(double dmax) {
     const Model::Plane* __restrict pls = mdl_.planes.data();
     cl.near_plane.resize(static_cast<std::size_t>(n));
     std::uint8_t* __restrict NPL = cl.near_plane.data();
-#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt))
+    // the smallest clearance of the others: their distance to the nearest plane less r (1 + 2e-9),
+    // at least the skin (a grain that has not crossed a periodic face comes closer to a plane by at
+    // most its displacement)
+    double clear = std::numeric_limits<double>::infinity();
+#pragma omp parallel for schedule(static) num_threads(threads_for(n, nt)) reduction(min : clear)
     for (std::int64_t i = 0; i < n; ++i) {
-      const double reach = 0.5 * gr_.d[i] * (1.0 + 2e-9) + skin;
+      const double r = 0.5 * gr_.d[i] * (1.0 + 2e-9), reach = r + skin;
       bool near = false;
-      for (std::size_t q = 0; q < np; ++q) near |= (gr_.x[i] - pls[q].p).dot(pls[q].n) < reach;
+      double gap = std::numeric_limits<double>::infinity();
+      for (std::size_t q = 0; q < np; ++q) {
+        const double dist = (gr_.x[i] - pls[q].p).dot(pls[q].n);
+        near |= dist < reach;
+        gap = std::min(gap, dist - r);
+      }
       NPL[i] = near ? 1 : 0;
+      if (!near) clear = std::min(clear, gap);
     }
+    cl.plane_clear = std::max(clear, skin);
   }
   cl.start.assign(static_cast<std::size_t>(n) + 1, 0);
   if (static_cast<int>(scratch_.size()) < nt) scratch_.resize(nt);

@@ -418,6 +418,12 @@ class Solver {
     std::vector<Vec3> spr, pspr;         // springs per entry, per grain and plane (friction)
     std::vector<std::uint8_t> son, pon;  // whether that contact holds a spring
     std::vector<Vec3> x_ref;
+    // the common displacement taken off in the reuse test (the centre of the displacements' box at
+    // the step before; zero at a build): any vector keeps the test exact (see update_contact_pack)
+    double u_shift[3] = {0, 0, 0};
+    // the smallest distance, less the radius, from a plane of the grains that lay farther than their
+    // radius and the skin from every plane at the build (infinite without planes)
+    double plane_clear = 0;
     // per grain, 1 where it lay within its radius and the skin of a wall plane at the build: a
     // grain more than that from every plane has moved by less than the skin while the list stands
     // (the reuse test) and cannot touch one, so the contact pass skips its planes' test

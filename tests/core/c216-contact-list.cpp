@@ -125,7 +125,8 @@ static void test_list_matches_search(void**) {
 }
 
 // One grain moves, the others rest: the list is kept until that grain has moved by the whole skin
-// (the two largest displacements, its own and 0, together below the skin), not half of it, and
+// (the two largest displacements less their common part, half its own each, together below the
+// skin), not half of it, and
 // still gives the forces of a search at every step as the grain closes on a neighbour that was out
 // of the list's reach at the build and presses into it. A row of grains 1.5 d apart (gaps of 0.5 d,
 // beyond r_i + r_j + skin = 1.3 d), the second grain moving 0.05 d per step towards the third for
@@ -270,6 +271,68 @@ static void test_grain_onto_plane(void**) {
   assert_true(worst == 0.0);
 }
 
+// A packing that moves as a whole keeps its list: the reuse test takes the displacements less
+// their common part (the centre of their box at the step before), since only two grains' relative
+// displacement closes the gap between them. (1) A periodic lattice of 6 x 6 x 6 grains 0.98 d apart
+// (each pressing on its six neighbours, with friction) carried by (0.04, 0.03, 0.02) d a step, with
+// a jitter of up to 0.002 d per component and new velocities each step, for 70 steps (3.8 d, across
+// the faces, beyond half the box): the list is rebuilt only when the displacement reaches a quarter
+// of the box (the nearest image must stay the grain's own displacement), where the test of the two
+// largest displacements rebuilt it every third step (0.054 d a step, skin 0.3 d). (2) A layer of 4 x 4
+// grains 0.5 d above the floor (beyond the skin: left out of the planes' test at the build) sinking
+// together 0.05 d a step into it: each grain's own displacement must stay below that clearance, or
+// the floor's contacts would be missed. Both: the forces and torques of a search at every step.
+static void lattice_moving(bool floor_case) {
+  const double d = 1e-3, a0 = 0.98 * d;
+  const int nx = floor_case ? 4 : 6, nz = floor_case ? 1 : 6;
+  const double L = nx * a0, H = floor_case ? 8 * d : 0.0;
+  std::vector<double> x, dd;
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < nx; ++j)
+      for (int i = 0; i < nx; ++i) {
+        x.insert(x.end(), {(i + 0.5) * a0, (j + 0.5) * a0, floor_case ? 1.0 * d : (k + 0.5) * a0});
+        dd.push_back(d);
+      }
+  const std::size_t n = dd.size();
+  Solver a, b;
+  setup(a, 0.3, L, x, dd, H);
+  setup(b, 0.0, L, x, dd, H);
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> U(-1, 1);
+  const Vec3 step = floor_case ? Vec3(0, 0, -0.05 * d) : Vec3(0.04 * d, 0.03 * d, 0.02 * d);
+  const int steps = floor_case ? 20 : 70;
+  std::vector<double> v(3 * n);
+  double fmax = 0, worst = 0;
+  for (int it = 0; it < steps; ++it) {
+    for (std::size_t q = 0; q < n; ++q)
+      for (int c = 0; c < 3; ++c) {
+        if (!floor_case || it < 14) x[3 * q + c] += step[c];
+        x[3 * q + c] += 0.002 * d * U(rng);
+        v[3 * q + c] = 0.05 * U(rng);
+      }
+    step_both(a, b, x, v);
+    worst = std::max(worst, force_difference(a, b, n, fmax));
+  }
+  std::printf("%s: the list built %lld times in %d steps (a search every step: %lld), kept across a periodic "
+              "crossing in %lld steps; largest contact force %.3e N, largest difference %.2e N\n",
+              floor_case ? "a layer sinking into the floor together" : "a lattice moving as a whole",
+              a.contact_list_builds(), steps, b.contact_list_builds(), a.contact_list_crossed_reuses(), fmax, worst);
+  assert_true(fmax > 0.0);
+  assert_true(worst == 0.0);
+  if (floor_case) {
+    // rebuilt once the layer had sunk by its 0.5 d clearance (the floor's contacts from then on)
+    assert_true(a.contact_list_builds() == 2);
+  } else {
+    assert_true(a.contact_list_builds() <= 4);
+    assert_true(a.contact_list_crossed_reuses() > 10);
+  }
+}
+
+static void test_lattice_moving(void**) {
+  lattice_moving(false);
+  lattice_moving(true);
+}
+
 // The grains' re-sort (every sortInterval steps) permutes them only where their order has lost its
 // locality: a lattice of 20 x 20 x 5 grains (1.05 d apart, not touching) added in a random order is
 // re-sorted at the first re-sort step, after which each grain in memory lies near the one before it;
@@ -321,6 +384,6 @@ static void test_resort_rule(void**) {
 int main() {
   const struct CMUnitTest tests[] = {cmocka_unit_test(test_list_matches_search), cmocka_unit_test(test_one_grain_moving),
                                      cmocka_unit_test(test_planes), cmocka_unit_test(test_grain_onto_plane),
-                                     cmocka_unit_test(test_resort_rule)};
+                                     cmocka_unit_test(test_resort_rule), cmocka_unit_test(test_lattice_moving)};
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
