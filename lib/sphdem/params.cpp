@@ -317,8 +317,9 @@ std::vector<ParamSpec> build_specs() {
                 "of the estimated work (results are the same either way)"));
   v.push_back(R("system/sphSchemes/parallel/contactSkin", D0, "-", "0.1", 0, 10, "contacts",
                 "the grains' contact list holds the pairs closer than r_i + r_j + contactSkin d_max and is "
-                "rebuilt once the two grains that moved most have moved by that skin together (0: searched every "
-                "step)"));
+                "rebuilt once the two grains that moved most, relative to the displacement they all share, have "
+                "moved by that skin together (a packing moving or compacting as a whole keeps its list), or a "
+                "grain has moved by its clearance from the wall planes at the build (0: searched every step)"));
   v.push_back(R("system/sphSchemes/parallel/neighbourSkin", D0, "-", "0.05", 0, 1, "fluid",
                 "the fluid's neighbour structure holds the pairs closer than 2 h_max (1 + neighbourSkin) and "
                 "is reused until the particles may have moved, or h grown, by half that skin (a bound from "
