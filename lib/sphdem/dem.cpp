@@ -105,8 +105,12 @@ void Solver::split_contact_images(int team) {
     }
   }
   for (int t = 0; t < team; ++t) cl.img_at[t + 1] += cl.img_at[t];
-  std::vector<std::int32_t> pos(cl.img_at.begin(), cl.img_at.end() - 1);
-  std::vector<std::int32_t> list(static_cast<std::size_t>(cl.img_at[team]));
+  // (the cursors and the lists: the list's scratch, swapped with img_slot, so that a call allocates
+  // nothing once they have grown)
+  std::vector<std::int32_t>& pos = cl.img_pos;
+  pos.assign(cl.img_at.begin(), cl.img_at.end() - 1);
+  std::vector<std::int32_t>& list = cl.img_list;
+  list.resize(static_cast<std::size_t>(cl.img_at[team]));
   for (std::int64_t q = 0; q < nimg; ++q)
     if (mark[q] >= 0) list[pos[mark[q]]++] = static_cast<std::int32_t>(n + q);
   mark.swap(list);
@@ -692,7 +696,8 @@ void Solver::remap_contact_list(const std::vector<std::int32_t>& order) {
   start.resize(n + 1);
   slot.resize(cl.slot.size());
   xr.resize(n);
-  std::vector<std::uint8_t> npl(n);
+  std::vector<std::uint8_t>& npl = cl.r_npl;  // (swapped with near_plane below: no allocation once grown)
+  npl.resize(n);
   std::vector<Index>& tmp = cl.old_pid;
   tmp.assign(cl.key.begin(), cl.key.begin() + nn);
   const bool hot = springs_hot_;

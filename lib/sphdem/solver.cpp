@@ -9,6 +9,7 @@
 #include <type_traits>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <numeric>
 #include <new>
 #include <sstream>
@@ -723,7 +724,8 @@ double Solver::step_once(double dt) {
       save_backup(grain_kick);
     }
     const double half = 0.5 * dt;
-    auto tm = std::make_unique<ScopedTimer>(prof_["integrate"]);
+    std::optional<ScopedTimer> tm;  // (not a unique_ptr: the step allocates nothing)
+    tm.emplace(prof_["integrate"]);
     // (nothing from here to the grains' swap below allocates: with grain_kick the backup holds the
     // fluid's state, and the grains' own arrays are the state until the swap makes them the backup)
     touched = true;
@@ -855,7 +857,7 @@ double Solver::step_once(double dt) {
     } fused_off{fused_};
     compute_forces();
     grains_done_ = false;
-    tm = std::make_unique<ScopedTimer>(prof_["integrate"]);
+    tm.emplace(prof_["integrate"]);
     const bool kick2_grains = kick_grains_now && !(fused_.half > 0);
     // (the re-sort may have moved the arrays: their data pointers again)
     fv = vec_data(fl_.v);

@@ -440,7 +440,7 @@ class Solver {
     // list epoch img_epoch: the slot fill then reads only its own grains (a 10k bed on two threads
     // measured 1.70 s with a static split of all images, 1.75 s filling each where the contact pass
     // reads it, 1.685 s so); the images that no entry names are not filled while the list stands
-    std::vector<std::int32_t> img_at, img_slot;
+    std::vector<std::int32_t> img_at, img_slot, img_pos, img_list;  // (img_pos, img_list: scratch)
     int img_team = 0;
     std::uint64_t img_epoch = ~std::uint64_t{0};
     // scratch of a build (the old list's rows, partner ids and springs, carried over), of the
@@ -452,7 +452,7 @@ class Solver {
     std::vector<std::uint8_t> old_son;
     std::vector<std::int32_t> r_slot;
     std::vector<Vec3> r_v3, r_v3b;
-    std::vector<std::uint8_t> r_u8;
+    std::vector<std::uint8_t> r_u8, r_npl;
     std::vector<std::pair<std::int64_t, std::int32_t>> in_sort;
     double dmax = 0;  // the largest diameter at the build (the skin is a fixed fraction of it)
     std::uint64_t gen = 0;

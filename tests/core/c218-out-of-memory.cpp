@@ -20,7 +20,10 @@
 namespace {
 std::atomic<long> g_countdown{-1};  // < 0: no failure armed
 std::atomic<long> g_failed{0};
+std::atomic<bool> g_counting{false};  // counts every allocation into g_allocs while set
+std::atomic<long> g_allocs{0};
 void* counted(std::size_t n, std::size_t align) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocs.fetch_add(1);
   if (g_countdown.load(std::memory_order_relaxed) >= 0 && g_countdown.fetch_sub(1) == 0) {
     g_failed.fetch_add(1);
     throw std::bad_alloc();
@@ -248,10 +251,43 @@ void test_longer_contact_list(void**) {
   assert_true(n2 > 0);
 }
 
+// A step that rebuilds nothing allocates nothing (issue 7: no allocation in the step): 60 steps of
+// the scene on 1 and 2 threads, then 100 more, each step's allocations counted. The steps that
+// rebuild the fluid's neighbour structure (after each re-sort, every 20 steps) allocate that
+// build's scratch and free it again (it would otherwise stay part of the peak memory); a rebuild
+// of the grains' contact list may grow its arrays. Every other step must allocate nothing.
+void test_steady_steps(void**) {
+  for (int threads : {1, 2}) {
+    sphdem_solver* s = make_scene(threads);
+    for (int k = 0; k < 60; ++k) SPHDEM_CHECK(s, sphdem_step_once(s, 0, nullptr));
+    long quiet = 0, quiet_allocs = 0, builds = 0, build_allocs = 0;
+    for (int k = 0; k < 100; ++k) {
+      const double c0 = scenes::info(s, "contactListBuilds"), f0 = scenes::info(s, "neighbourBuilds");
+      g_allocs = 0;
+      g_counting = true;
+      const int rc = sphdem_step_once(s, 0, nullptr);
+      g_counting = false;
+      SPHDEM_CHECK(s, rc);
+      const bool built = scenes::info(s, "contactListBuilds") != c0 || scenes::info(s, "neighbourBuilds") != f0;
+      (built ? builds : quiet) += 1;
+      (built ? build_allocs : quiet_allocs) += g_allocs;
+      if (!built && g_allocs > 0) std::printf("  step %d rebuilt nothing and made %ld allocation(s)\n", 61 + k, g_allocs.load());
+    }
+    std::printf("%d thread(s), steps 61 ... 160: %ld steps that rebuilt nothing, %ld allocation(s) in them; %ld "
+                "steps with a rebuild, %ld allocation(s) in them\n",
+                threads, quiet, quiet_allocs, builds, build_allocs);
+    sphdem_destroy(&s);
+    assert_true(quiet > 50);
+    assert_true(builds >= 5);  // (the re-sorts' rebuilds at least)
+    assert_true(quiet_allocs == 0);
+  }
+}
+
 }  // namespace
 
 int main() {
   const CMUnitTest tests[] = {cmocka_unit_test(test_first_step), cmocka_unit_test(test_longer_contact_list),
-                              cmocka_unit_test(test_more_fluid_neighbours), cmocka_unit_test(test_write)};
+                              cmocka_unit_test(test_more_fluid_neighbours), cmocka_unit_test(test_write),
+                              cmocka_unit_test(test_steady_steps)};
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
