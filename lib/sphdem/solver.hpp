@@ -425,8 +425,9 @@ class Solver {
     // radius and the skin from every plane at the build (infinite without planes)
     double plane_clear = 0;
     // per grain, 1 where it lay within its radius and the skin of a wall plane at the build: a
-    // grain more than that from every plane has moved by less than the skin while the list stands
-    // (the reuse test) and cannot touch one, so the contact pass skips its planes' test
+    // grain more than that from every plane has moved by less than its clearance (plane_clear)
+    // while the list stands (the reuse test) and cannot touch one, so the contact pass skips its
+    // planes' test
     std::vector<std::uint8_t> near_plane;
     // per grain and periodic axis, the box lengths k by which it moved across the periodic faces
     // since the build (x - x_ref = k L + a displacement within the skin), while any grain has: the
