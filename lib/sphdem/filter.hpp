@@ -5,6 +5,8 @@
 // from a table in place of the compress instruction).
 #pragma once
 #include <cstdint>
+#include <cstring>
+#include <new>
 #include <vector>
 
 #if defined(__AVX512F__) || (defined(__AVX2__) && defined(__FMA__))
@@ -369,13 +371,89 @@ inline int filter_range_contact(const double* __restrict x, const double* __rest
   return n;
 }
 
+// The slot ranges of a query cell, kept while the queries that follow have the same cell (the
+// particles are queried in the grid's order: the slots of a cell one after the other). One per
+// thread, in its NeighbourScratch. (The ranges' arithmetic and the scratch's size check for each
+// range were a third of the replay's instructions.) A pass sets cell = -1 before its first query.
+struct CellRanges {
+  static constexpr int kMax = 49;  // (a reach of up to 3 cells)
+  std::int32_t cell = -1;
+  int n = 0;
+  std::int64_t total = 0;
+  std::int32_t b[kMax], e[kMax];
+};
+
+// A thread's neighbour ids and its cell ranges in one block that starts on a page: the ranges at
+// its head, the ids from byte kHead on. The replay loads a range's bounds, then stores its ids,
+// range after range. With the ranges on each thread's stack and the ids wherever the heap put
+// them, a 300k-particle dam break on two threads ran 5 % slower or faster as unrelated
+// allocations moved (a timer's map entry, 96 bytes: 3.32 -> 3.52 s, reproducibly, one thread
+// unchanged); the ids on a page of their own made it fast again (3.27 ... 3.32 s), on a 64-byte
+// boundary only half so. The likely cause is 4 KiB aliasing: a load whose address agrees in its
+// lowest 12 bits with a store still pending waits for it, as the ranges' loads would when the
+// ids' stores pass over their page offset. In one block the ids begin kHead bytes after the
+// ranges and reach their offset again only past (4096 - kHead) / 4 ids, beyond any query's
+// neighbours, whatever the layout of the heap and the stacks.
+class NeighbourIds {
+ public:
+  static constexpr std::size_t kPage = 4096, kHead = 512;
+  static_assert(sizeof(CellRanges) <= kHead, "the cell ranges fit the block's head");
+  // (with a block from the start: a thread's scratch always holds its ranges; may throw
+  // std::bad_alloc, where the solver sizes its threads' scratch, outside the parallel loops)
+  NeighbourIds() { resize(64); }
+  NeighbourIds(const NeighbourIds&) = delete;
+  NeighbourIds& operator=(const NeighbourIds&) = delete;
+  NeighbourIds(NeighbourIds&& o) noexcept : block_(o.block_), n_(o.n_) { o.block_ = nullptr; o.n_ = 0; }
+  NeighbourIds& operator=(NeighbourIds&& o) noexcept {
+    if (this != &o) {
+      free_block();
+      block_ = o.block_;
+      n_ = o.n_;
+      o.block_ = nullptr;
+      o.n_ = 0;
+    }
+    return *this;
+  }
+  ~NeighbourIds() { free_block(); }
+  std::int32_t* data() { return block_ ? reinterpret_cast<std::int32_t*>(block_ + kHead) : nullptr; }
+  std::size_t size() const { return n_; }
+  // room for n ids, the ids and ranges held kept (may throw std::bad_alloc)
+  void resize(std::size_t n) {
+    if (n <= n_ && block_) return;
+    unsigned char* b = static_cast<unsigned char*>(::operator new(kHead + n * sizeof(std::int32_t), std::align_val_t(kPage)));
+    if (block_) {
+      std::memcpy(b, block_, kHead + n_ * sizeof(std::int32_t));
+      free_block();
+    } else {
+      new (b) CellRanges();
+    }
+    block_ = b;
+    n_ = n;
+  }
+  CellRanges& ranges() { return *std::launder(reinterpret_cast<CellRanges*>(block_)); }
+
+ private:
+  void free_block() {
+    if (block_) ::operator delete(block_, std::align_val_t(kPage));
+    block_ = nullptr;
+  }
+  unsigned char* block_ = nullptr;
+  std::size_t n_ = 0;
+};
+
 // Per-thread scratch for neighbour lists (kept by the solver: no allocation in the step).
 // One cache line at least per thread: the vectors' headers are written in the loops (false sharing).
 struct alignas(64) NeighbourScratch {
-  std::vector<std::int32_t> idx;
+  NeighbourIds idx;
   std::vector<std::int32_t> out;  // a list build's entries found by this thread
   void ensure(std::size_t n) {
     if (idx.size() < n + 8) idx.resize(2 * n + 64);
+  }
+  // the cell ranges' cache of the replay, reset for a new pass (the scratch must be sized)
+  CellRanges& fresh_ranges() {
+    CellRanges& cr = idx.ranges();
+    cr.cell = -1;
+    return cr;
   }
 };
 

@@ -89,7 +89,10 @@ void Solver::stage_fluid_pack() {
   const bool reuse = p.skin > 0 && p.built_gen == fluid_gen_ && 2.0 * (fluid_drift_ + fluid_dh_) < p.skin &&
                      p.owned_slot.size() == fl_.size();
   p.reused = reuse;
-  if (!reuse) build_fluid_pack();
+  if (!reuse) {
+    ScopedTimer tb(prof_["fluid.pack/rebuild"]);
+    build_fluid_pack();
+  }
   const int nt = resolve_threads(mdl_.threads);
   const std::int64_t nci = static_cast<std::int64_t>(p.src.size());
   const bool uh = mdl_.h_const, has_eps = !fl_.eps.empty();
@@ -374,22 +377,14 @@ inline int gather_recorded(const CellGrid& grid, std::int32_t cell, NeighbourScr
   });
   return cnt;
 }
-// The slot ranges of a query cell, kept while the queries that follow have the same cell (the
-// particles are queried in the grid's order: the slots of a cell one after the other). One per
-// thread and pass, on its stack. (The ranges' arithmetic and the scratch's size check for each
-// range were a third of the replay's instructions.)
-struct CellRanges {
-  static constexpr int kMax = 49;  // (a reach of up to 3 cells)
-  std::int32_t cell = -1;
-  int n = 0;
-  std::int64_t total = 0;
-  std::int32_t b[kMax], e[kMax];
-};
 // The same list again, from the masks recorded at src (the same cell: the same ranges, however far
 // the query has moved since the build).
-inline int gather_replayed(const CellGrid& grid, std::int32_t cell, NeighbourScratch& nb, const std::uint8_t* src,
-                           CellRanges& cr) {
-  if (cell != cr.cell) {
+// The cell's ranges are cached in the thread's scratch (nb.fresh_ranges() at the start of a pass);
+// taken from it anew after it has been sized, which may move it.
+inline int gather_replayed(const CellGrid& grid, std::int32_t cell, NeighbourScratch& nb, const std::uint8_t* src) {
+  CellRanges* cp = &nb.idx.ranges();
+  if (cell != cp->cell) {
+    CellRanges& cr = *cp;
     cr.n = 0;
     cr.total = 0;
     grid.for_ranges_cell(cell, [&](std::int32_t b, std::int32_t e) {
@@ -403,14 +398,15 @@ inline int gather_replayed(const CellGrid& grid, std::int32_t cell, NeighbourScr
     cr.cell = cr.n <= CellRanges::kMax ? cell : -1;
   }
   int cnt = 0;
-  if (cr.cell < 0) {  // (more ranges than the cache holds)
+  if (cp->cell < 0) {  // (more ranges than the cache holds)
     grid.for_ranges_cell(cell, [&](std::int32_t b, std::int32_t e) {
       nb.ensure(cnt + (e - b));
       cnt = replay_range(src, b, e, nb.idx.data(), cnt);
     });
     return cnt;
   }
-  nb.ensure(static_cast<std::size_t>(cr.total));
+  nb.ensure(static_cast<std::size_t>(cp->total));
+  const CellRanges& cr = nb.idx.ranges();
   std::int32_t* __restrict out = nb.idx.data();
   for (int r = 0; r < cr.n; ++r) cnt = replay_range(src, cr.b[r], cr.e[r], out, cnt);
   return cnt;
@@ -443,7 +439,7 @@ void wall_loop(Solver& S, const Model& mdl, WallSet& wl, bool with_pressure, int
     auto before = [at](long long q) { return at[q]; };
     const std::int64_t q0 = balanced_first(before, nws, kQueryCost, omp_thread(), omp_threads(), &shares);
     const std::int64_t q1 = balanced_first(before, nws, kQueryCost, omp_thread() + 1, omp_threads(), &shares);
-    CellRanges cranges;
+    nb.fresh_ranges();
     for (std::int64_t q = q0; q < q1; ++q) {
       const std::int32_t s = p.wall_slots[q];
       const std::int32_t w = -1 - p.src[s];
@@ -451,7 +447,7 @@ void wall_loop(Solver& S, const Model& mdl, WallSet& wl, bool with_pressure, int
       const double ihw = uh ? ih_u : p.ih[s], hw4 = uh ? h4_u : filter_cut2(p.h[s], p.skin);
       int cnt;
       if (replay) {
-        cnt = gather_replayed(p.grid, p.cell_of_slot(s), nb, p.wmask.data() + p.wmask_at[q], cranges);
+        cnt = gather_replayed(p.grid, p.cell_of_slot(s), nb, p.wmask.data() + p.wmask_at[q]);
       } else {
         // fluid candidates within the wall particle's own support 2 h_w (its kernel is the one used)
         cnt = gather_recorded(p.grid, p.cell_of_slot(s), nb, p.wmask.data() + p.wmask_at[q],
@@ -590,7 +586,7 @@ void continuity_loop(Solver& S, const int nt, const double dt, const double h_u)
       team = omp_threads();
     }
     const double t0 = wall_seconds();
-    CellRanges cranges;
+    nb.fresh_ranges();
     const std::int64_t a0 = bounds[omp_thread()], a1 = bounds[omp_thread() + 1];
     for (std::int64_t a = a0; a < a1; ++a) {
       const std::int32_t ka = p.owned_slot[a];
@@ -599,7 +595,7 @@ void continuity_loop(Solver& S, const int nt, const double dt, const double h_u)
       const double vxa = p.vx[ka], vya = p.vy[ka], vza = p.vz[ka];
       // a step that reuses the pack's structure replays the masks its build recorded
       const std::int32_t cell = p.cell_of_slot(ka);
-      const int cnt = reuse ? gather_replayed(p.grid, cell, nb, p.cmask.data() + p.cmask_at[a], cranges)
+      const int cnt = reuse ? gather_replayed(p.grid, cell, nb, p.cmask.data() + p.cmask_at[a])
                             : gather_recorded(p.grid, cell, nb, p.cmask.data() + p.cmask_at[a],
                                               [&](std::int32_t b, std::int32_t e, std::int32_t* out, int n, MaskWriter& wr) {
                                                 return filter_range<true, false, UH, MaskWriter&, !UH>(
@@ -705,7 +701,7 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum, con
       team = omp_threads();
     }
     const double t0 = wall_seconds();
-    CellRanges cranges;
+    nb.fresh_ranges();
     const std::int64_t a0 = bounds[omp_thread()], a1 = bounds[omp_thread() + 1];
     for (std::int64_t a = a0; a < a1; ++a) {
       const std::int32_t ka = p.owned_slot[a];
@@ -716,7 +712,7 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum, con
       const double rhoa = (AV || V == VK::Monaghan) ? p.rho[ka] : 0.0, irhoa = V == VK::Morris ? p.irho[ka] : 0.0;
       const double pa = p.pterm[ka];
       const double ioa = UH ? 1.0 : p.iomega[ka];
-      const int cnt = gather_replayed(p.grid, p.cell_of_slot(ka), nb, p.cmask.data() + p.cmask_at[a], cranges);
+      const int cnt = gather_replayed(p.grid, p.cell_of_slot(ka), nb, p.cmask.data() + p.cmask_at[a]);
       const std::int32_t* __restrict idx = nb.idx.data();
       const double *__restrict X = p.x.data(), *__restrict Y = p.y.data(), *__restrict Z = p.z.data();
       const double *__restrict VX = p.vx.data(), *__restrict VY = p.vy.data(), *__restrict VZ = p.vz.data();
