@@ -31,8 +31,10 @@ failed, 1 on a usage error.
 """
 
 import argparse
+import contextlib
 import ctypes
 import datetime
+import io
 import os
 import re
 import shutil
@@ -62,6 +64,9 @@ class Suite:
         self.failures = 0
         self.log = None
         self.work = None
+        self.mode = None  # None, "record" or "replay" (run_part)
+        self.cache = {}  # command -> (rc, out, wall): the runs of run_part's first pass and rounds
+        self.pending = []
 
     def scaled(self, n):
         """A measured step count times --scale (at least 5)."""
@@ -70,15 +75,57 @@ class Suite:
     # ---- processes -------------------------------------------------------------------------
     def run(self, cmd, env=None, cwd=None, label="", measure=False):
         """Run a command (list, or str for the shell), log it, return (rc, stdout+stderr, wall).
-        measure: a measured configuration; with --repeat N it runs N times and the fastest
-        successful run (by wall time: setup is the same each time) is returned."""
-        if measure and self.a.repeat > 1:
-            best = None
-            for i in range(self.a.repeat):
-                r = self.run(cmd, env=env, cwd=cwd, label=f"{label} (run {i + 1}/{self.a.repeat})")
-                if r[0] == 0 and (best is None or r[2] < best[2]):
-                    best = r
-            return best if best is not None else r
+        measure: a measured configuration. With --repeat N a part runs in three passes (see
+        run_part): its measured configurations are first only recorded, then run in N rounds, each
+        round every configuration once in turn, and the part's code then reads the fastest
+        successful run of each (by wall time: setup is the same each time)."""
+        key = (repr(cmd), repr(sorted((env or {}).items())), cwd)
+        if self.mode == "record":
+            if measure:
+                if key not in self.cache and all(k != key for k, *_ in self.pending):
+                    self.pending.append((key, cmd, env, cwd, label))
+                return 0, "", 0.0
+            r = self.run_once(cmd, env, cwd, label)
+            self.cache[key] = r
+            return r
+        if self.mode == "replay" and key in self.cache:
+            return self.cache[key]
+        return self.run_once(cmd, env, cwd, label)
+
+    def run_part(self, name):
+        """Run part `name`. With --repeat N > 1, interleaved: a first pass of the part's code runs
+        what is not measured (builds, settle phases, seeding) and records the measured commands;
+        then N rounds run each measured command once, in the part's order; a second pass of the
+        part's code takes each command's fastest successful run (or its last failure). A slow
+        spell of a shared host then falls on every configuration of a round alike, instead of on
+        the N runs of one configuration, which biased the ratios between them."""
+        fn = getattr(self, name)
+        if self.a.repeat <= 1:
+            fn()
+            return
+        rows0, fail0 = len(self.rows), self.failures
+        self.mode, self.pending = "record", []
+        try:
+            with contextlib.redirect_stdout(io.StringIO()):  # (the second pass prints the part)
+                fn()
+        finally:
+            self.mode = None
+        del self.rows[rows0:]
+        self.failures = fail0
+        print(f"\n== {name}: {len(self.pending)} measured configurations, {self.a.repeat} rounds", flush=True)
+        for i in range(self.a.repeat):
+            for key, cmd, env, cwd, label in self.pending:
+                r = self.run_once(cmd, env, cwd, f"{label} (round {i + 1}/{self.a.repeat})")
+                best = self.cache.get(key)
+                if best is None or (r[0] == 0 and (best[0] != 0 or r[2] < best[2])):
+                    self.cache[key] = r
+        self.mode = "replay"
+        try:
+            fn()
+        finally:
+            self.mode = None
+
+    def run_once(self, cmd, env=None, cwd=None, label=""):
         e = dict(os.environ)
         if env:
             e.update(env)
@@ -96,7 +143,7 @@ class Suite:
         self.logw(out if len(out) < 20000 else out[:4000] + "\n[... cut ...]\n" + out[-12000:])
         self.logw(f"[rc {rc}, {wall:.1f} s{(' ' + label) if label else ''}]\n")
         if rc != 0:
-            print(f"  !! {label or shown}: exit {rc}; see the log", flush=True)
+            print(f"  !! {label or shown}: exit {rc}; see the log", file=sys.stderr, flush=True)
         return rc, out, wall
 
     def logw(self, text):
@@ -118,6 +165,8 @@ class Suite:
 
     def add(self, **kw):
         self.rows.append(kw)
+        if self.mode == "record":  # (run_part's first pass: its rows are dropped)
+            return
         if kw.get("status", "ok") == "ok":
             print(f"  {kw['part']:9s} {kw['size']:>8s} {kw['code']:>22s} {kw['threads']}t  "
                   f"{kw['psteps'] / 1e6:8.3f} M particle-steps/s  ({kw['seconds']:.2f} s)", flush=True)
@@ -309,8 +358,10 @@ class Suite:
         """Run LIGGGHTS or LAMMPS on 1 rank (plain) or 2 (mpirun --bind-to core); parse the last run."""
         tag = f"{exe}_{part}_{size}_{ranks}r".replace("=", "")
         rssbase = os.path.join(self.work, tag + ".rss")
+        # (stale files removed before the runs; with run_part's rounds the files read are the last
+        # round's: a peak RSS, the same from run to run, where the time is the fastest round's)
         for f in (rssbase + ".0", rssbase + ".1"):
-            if os.path.exists(f):
+            if os.path.exists(f) and self.mode != "replay":
                 os.remove(f)
         args = [exe, "-in", inp, "-echo", "none", "-log", os.path.join(self.work, tag + ".lammpslog")] + vars_ + extra
         if ranks == 1:
@@ -407,10 +458,11 @@ class Suite:
         src = os.path.join(ROOT, "cases", "constantPorosityBlock")
         case = os.path.join(self.work, "porousBlock_eps0.8_hd2")
         size = "eps0.8"
-        shutil.rmtree(case, ignore_errors=True)
-        os.makedirs(case)
-        for d in ("constant", "system"):
-            shutil.copytree(os.path.join(src, d), os.path.join(case, d))
+        if self.mode != "replay":  # (run_part's second pass reads the runs made on this case)
+            shutil.rmtree(case, ignore_errors=True)
+            os.makedirs(case)
+            for d in ("constant", "system"):
+                shutil.copytree(os.path.join(src, d), os.path.join(case, d))
         bindir = os.path.join(self.a.build_dir, "bin")
         dic = os.path.join(bindir, "sphdemDictionary")
         ok = True
@@ -624,7 +676,7 @@ def main():
     ap.add_argument("--note", default="", help="a line added to the header")
     ap.add_argument("--repeat", type=int, default=1,
                     help="run each measured configuration N times and keep the fastest (a shared or virtual "
-                         "machine whose speed varies between runs) [1]")
+                         "machine whose speed varies between runs), in N rounds of a part's configurations [1]")
     ap.add_argument("--settle-threads", type=int, default=2, help="threads of sphdem's (unmeasured) settle phase [2]")
     ap.add_argument("--scale", type=float, default=1.0,
                     help="multiply every measured step count (not the settle phase) by this factor [1]")
@@ -687,7 +739,7 @@ def main():
     busy_marks, part_walls = [], []
     for p in a.parts:
         t_part = time.perf_counter()
-        getattr(S, p)()
+        S.run_part(p)
         part_walls.append((p, time.perf_counter() - t_part))
         busy_marks.append(S.other_busy_processes())
     wall = time.perf_counter() - t_start
@@ -723,7 +775,8 @@ def main():
         hdr.append("MEASURED ON A LOADED MACHINE: other processes were using the CPUs; absolute rates are low, "
                    "ratios from the same run less affected")
     if a.repeat > 1:
-        hdr.append(f"repeats: each measured configuration ran {a.repeat} times; the table shows the fastest run (--repeat {a.repeat})")
+        hdr.append(f"repeats: each measured configuration ran {a.repeat} times, in {a.repeat} rounds of each part's "
+                   f"configurations in turn; the table shows the fastest run of each (--repeat {a.repeat})")
     if a.note:
         hdr.append("note: " + a.note)
     hdr.append("columns: Mp-steps/s = particles x steps / loop time (fluid particles for the dam break, grains for the "
