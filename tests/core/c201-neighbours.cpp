@@ -11,6 +11,7 @@
 #include "sphdem/error.hpp"
 #include "sphdem/filter.hpp"
 #include "sphdem/grid.hpp"
+#include "sphdem/memory.hpp"
 
 using namespace sphdem;
 
@@ -231,6 +232,66 @@ static void test_short_periodic_length_rejected(void**) {
   assert_true(threw);
 }
 
+// The replay's per-thread block: the ids start kHead bytes into a page, the cell ranges at its
+// head; growing it keeps both, and a move hands the block over.
+static void test_scratch_block(void** state) {
+  (void)state;
+  NeighbourScratch nb;
+  auto offset = [](const void* p) { return reinterpret_cast<std::uintptr_t>(p) % NeighbourIds::kPage; };
+  assert_true(nb.idx.size() >= 64);
+  assert_int_equal(offset(nb.idx.data()), NeighbourIds::kHead);
+  assert_int_equal(offset(&nb.idx.ranges()), 0);
+  CellRanges& cr = nb.fresh_ranges();
+  assert_int_equal(cr.cell, -1);
+  cr.cell = 7;
+  cr.n = 3;
+  cr.total = 42;
+  for (int r = 0; r < 3; ++r) { cr.b[r] = 10 * r; cr.e[r] = 10 * r + 5; }
+  const std::size_t n0 = nb.idx.size();
+  for (std::size_t q = 0; q < n0; ++q) nb.idx.data()[q] = static_cast<std::int32_t>(3 * q + 1);
+  nb.ensure(100000);  // (grows the block)
+  assert_true(nb.idx.size() >= 100008);
+  assert_int_equal(offset(nb.idx.data()), NeighbourIds::kHead);
+  for (std::size_t q = 0; q < n0; ++q) assert_int_equal(nb.idx.data()[q], static_cast<std::int32_t>(3 * q + 1));
+  const CellRanges& c2 = nb.idx.ranges();
+  assert_int_equal(c2.cell, 7);
+  assert_int_equal(c2.n, 3);
+  assert_int_equal(c2.total, 42);
+  for (int r = 0; r < 3; ++r) { assert_int_equal(c2.b[r], 10 * r); assert_int_equal(c2.e[r], 10 * r + 5); }
+  nb.idx.data()[99999] = -5;
+  std::int32_t* before = nb.idx.data();
+  NeighbourScratch moved(std::move(nb));
+  assert_ptr_equal(moved.idx.data(), before);
+  assert_int_equal(moved.idx.data()[99999], -5);
+  assert_null(nb.idx.data());
+  assert_int_equal(moved.fresh_ranges().cell, -1);
+  std::vector<NeighbourScratch> team(3);  // (the solver's per-thread scratch: each with its own block)
+  for (auto& t : team) assert_int_equal(offset(t.idx.data()), NeighbourIds::kHead);
+  assert_true(team[0].idx.data() != team[1].idx.data());
+}
+
+// LargeAllocator: buffers from 2 MiB begin on a 2 MiB boundary (their huge pages), mapped ones from
+// 1 MiB on a page; every element is there to write and read back.
+static void test_large_allocator(void** state) {
+  (void)state;
+  for (std::size_t bytes : {std::size_t{4096}, std::size_t{1} << 20, (std::size_t{3} << 20) / 2, std::size_t{3} << 20,
+                            (std::size_t{5} << 20) + 24}) {
+    big_vector<double> v(bytes / sizeof(double));
+    const std::uintptr_t a = reinterpret_cast<std::uintptr_t>(v.data());
+#ifdef SPHDEM_HAVE_MMAP
+    if (bytes >= LargeAllocator<double>::kHuge) assert_int_equal(a % LargeAllocator<double>::kHuge, 0);
+    else if (bytes >= LargeAllocator<double>::kMapped) assert_int_equal(a % 4096, 0);
+#endif
+    assert_int_equal(a % alignof(double), 0);
+    for (std::size_t i = 0; i < v.size(); ++i) v[i] = static_cast<double>(i) * 0.5;
+    double sum = 0;
+    for (std::size_t i = 0; i < v.size(); ++i) sum += v[i] - static_cast<double>(i) * 0.5;
+    assert_true(sum == 0.0);
+    v.resize(v.size() * 2);  // (a second mapping, the first unmapped: its elements moved)
+    for (std::size_t i = 0; i < bytes / sizeof(double); ++i) assert_true(v[i] == static_cast<double>(i) * 0.5);
+  }
+}
+
 int main() {
   const CMUnitTest tests[] = {
       cmocka_unit_test(test_open_box),
@@ -239,6 +300,8 @@ int main() {
       cmocka_unit_test(test_filters_against_definition),
       cmocka_unit_test(test_contact_filter_against_definition),
       cmocka_unit_test(test_short_periodic_length_rejected),
+      cmocka_unit_test(test_scratch_block),
+      cmocka_unit_test(test_large_allocator),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
