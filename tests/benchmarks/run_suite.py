@@ -96,7 +96,8 @@ class Suite:
         """Run part `name`. With --repeat N > 1, interleaved: a first pass of the part's code runs
         what is not measured (builds, settle phases, seeding) and records the measured commands;
         then N rounds run each measured command once, in the part's order; a second pass of the
-        part's code takes each command's fastest successful run (or its last failure). A slow
+        part's code takes each command's fastest successful run (or, where none succeeded, its first
+        failure). A slow
         spell of a shared host then falls on every configuration of a round alike, instead of on
         the N runs of one configuration, which biased the ratios between them."""
         fn = getattr(self, name)
