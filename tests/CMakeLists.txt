@@ -148,11 +148,17 @@ endif()
 # seed -> run -> post -> compare, on small versions of the cases
 function(sphdem_chain_test name case)
   add_test(NAME case-chain-${name} COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/case/chain.sh ${CMAKE_CURRENT_BINARY_DIR}/casework ${case} ${ARGN})
-  set_tests_properties(case-chain-${name} PROPERTIES LABELS case ENVIRONMENT "${SPHDEM_CASE_ENV}" TIMEOUT 600 PROCESSORS 2)
+  set_tests_properties(case-chain-${name} PROPERTIES LABELS case ENVIRONMENT "${SPHDEM_CASE_ENV};CHAIN_NAME=${name}" TIMEOUT 600 PROCESSORS 2)
 endfunction()
 sphdem_chain_test(sps singleParticleSedimentation --expect-pass)
 sphdem_chain_test(hydrostatic hydrostaticColumn --expect-pass)
 sphdem_chain_test(dambreak damBreak system/seedDict:fluid/spacing=0.0075 system/controlDict:endTime=0.12)
+# the whole case (a/20, to T = 3.5) in the peer's numerics with densityIntegration trapezoidal (one pair pass
+# a step): its front must meet Martin & Moyce as the case's own numerics do
+sphdem_chain_test(dambreak-trapezoidal damBreak --expect-pass system/seedDict:fluid/density=uniform
+                  system/sphSchemes:smoothingLength=constant system/sphSchemes:hFactor=1.3 system/sphSchemes:densityIntegration=trapezoidal
+                  "constant/physicsProperties:effects=(fluid artificialViscosity gravity walls)"
+                  constant/physicsProperties:artificialViscosity/alpha=0.25)
 sphdem_chain_test(porousblock constantPorosityBlock system/controlDict:endTime=0.006)
 # one point of the sweep (its Allrun runs eps 0.6 ... 1.0 at h/d = 2 and 6)
 # at h/d = 6 the block falls too fast, as the paper reports (the full sweep measures +12.0 % at eps = 0.8,

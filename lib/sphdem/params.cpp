@@ -285,6 +285,14 @@ std::vector<ParamSpec> build_specs() {
                 "(physics.md); constant: one h = hFactor (m/rho_0)^(1/3) for every fluid and wall particle, "
                 "fixed for the run, Omega = 1 (the constant h of LIGGGHTS's SPH; particles of one mass; not "
                 "with coupling, whose h grows where eps < 1)"));
+  v.push_back(W("system/sphSchemes/densityIntegration", "endOfStep", {"endOfStep", "trapezoidal"}, "fluid",
+                "endOfStep: the density is advanced over each step with its rate at the step's new positions "
+                "and mid-step velocities, in a pair pass of its own before the pressure (as LIGGGHTS's "
+                "sph/density/continuity); trapezoidal: the pressure is taken from the density predicted with "
+                "the step's starting rate, rho + dt Drho/Dt, and the rate the force pass computes from the "
+                "same pairs corrects it to rho + dt/2 (old rate + new rate), one pair pass per step "
+                "(smoothingLength constant only, and artificialViscosity with alpha >= 0.1: the predictor lets "
+                "acoustic modes grow slowly where nothing damps them)"));
   v.push_back(R("system/sphSchemes/viscosityEta", D0, "-", "0.01", 0, kInf, "viscosity",
                 "regularisation eta^2 = viscosityEta h^2 in the viscous operators", true));
   v.push_back(R("system/sphSchemes/timeStep/viscous", D0, "-", "0.125", 0, kInf, "viscosity",

@@ -339,6 +339,12 @@ void Solver::resolve_model() {
       throw Error(Status::SPHDEM_ERR_INPUT, p.get("system/sphSchemes/smoothingLength").origin +
                                                 ": keyword 'smoothingLength': constant is not available with coupling (the "
                                                 "coupled fluid's h grows where the porosity is below 1): use variable");
+    m.rho_trap = p.word("system/sphSchemes/densityIntegration") == "trapezoidal";
+    if (m.rho_trap && !m.h_const)
+      throw Error(Status::SPHDEM_ERR_INPUT, p.get("system/sphSchemes/densityIntegration").origin +
+                                                ": keyword 'densityIntegration': trapezoidal needs smoothingLength "
+                                                "constant (a variable h, and its grad-h term, are set from the density "
+                                                "before the force pass): use endOfStep, or smoothingLength constant");
     m.maxCo = p.real("system/controlDict/maxCo");
     m.k_force = p.real("system/sphSchemes/timeStep/force");
     m.nu = p.real("constant/transportProperties/nu");
@@ -353,6 +359,21 @@ void Solver::resolve_model() {
       m.damp_end = p.real("constant/physicsProperties/damping/endTime");
     }
     if (eff_.artificialViscosity) m.alpha_art = p.real("constant/physicsProperties/artificialViscosity/alpha");
+    // The trapezoidal density predictor is not neutral for the acoustic rho-v pair as the
+    // end-of-step drift is (its amplification per step is 1 + O((omega dt)^4)): without
+    // dissipation an undamped column at rest blows up in about 3000 steps (v300's scene, NX = 10:
+    // at t = 65 ms), with alpha = 0.05 its pressure error grows to 6 % in 80 ms; alpha = 0.1 and
+    // 0.25 hold it at rest (v300 tests 0.1).
+    if (m.rho_trap && !(m.alpha_art >= Model::kTrapezoidalMinAlpha)) {
+      std::ostringstream o;
+      o << p.get("system/sphSchemes/densityIntegration").origin
+        << ": keyword 'densityIntegration': trapezoidal needs the artificialViscosity effect with alpha >= "
+        << Model::kTrapezoidalMinAlpha << " (its density predictor lets acoustic modes grow unless they are damped; ";
+      if (eff_.artificialViscosity) o << "constant/physicsProperties/artificialViscosity/alpha is " << m.alpha_art;
+      else o << "the effects do not include artificialViscosity";
+      o << "): use endOfStep";
+      throw Error(Status::SPHDEM_ERR_INPUT, o.str());
+    }
   }
   if (eff_.grains) {
     m.rigid = p.word("constant/grainProperties/motion") == "rigid";
@@ -477,11 +498,18 @@ void Solver::build_stages() {
   if (eff_.coupling) stages_.push_back({"coupling.porosity", &Solver::stage_fluid_porosity});
   if (eff_.fluid) {
     stages_.push_back({"fluid.pack", &Solver::stage_fluid_pack});
-    if (eff_.walls) stages_.push_back({"walls.velocity", &Solver::stage_walls_velocity});
-    stages_.push_back({mdl_.h_const ? "fluid.continuity" : "fluid.continuity+gradh", &Solver::stage_fluid_continuity});
-    stages_.push_back({"fluid.eos", &Solver::stage_fluid_eos});
+    if (mdl_.rho_trap) {
+      // (the density predicted by the step: the pressure first; the walls' velocities from the
+      // fluid's end-of-step estimate, which the force pass's continuity term uses too)
+      stages_.push_back({"fluid.eos", &Solver::stage_fluid_eos});
+      if (eff_.walls) stages_.push_back({"walls.velocity", &Solver::stage_walls_velocity});
+    } else {
+      if (eff_.walls) stages_.push_back({"walls.velocity", &Solver::stage_walls_velocity});
+      stages_.push_back({mdl_.h_const ? "fluid.continuity" : "fluid.continuity+gradh", &Solver::stage_fluid_continuity});
+      stages_.push_back({"fluid.eos", &Solver::stage_fluid_eos});
+    }
     if (eff_.walls) stages_.push_back({"walls.pressure", &Solver::stage_walls_pressure});
-    std::string n = "fluid.momentum";
+    std::string n = mdl_.rho_trap ? "fluid.continuity+momentum" : "fluid.momentum";
     if (eff_.viscosity) n += "+viscosity";
     if (eff_.artificialViscosity) n += "+artificialViscosity";
     stages_.push_back({n, &Solver::stage_fluid_forces});
@@ -740,6 +768,9 @@ double Solver::step_once(double dt) {
     double* __restrict fv = vec_data(fl_.v);
     double* __restrict fx = vec_data(fl_.x);
     const double* __restrict fa = vec_data(fl_.a);
+    const bool rho_trap = eff_.fluid && mdl_.rho_trap;
+    double* __restrict frho = fl_.rho.data();
+    const double* __restrict fdrho = fl_.drho.data();
     double* __restrict gv = vec_data(gr_.v);
     double* __restrict gx = vec_data(gr_.x);
     const double* __restrict ga = vec_data(gr_.a);
@@ -771,6 +802,7 @@ double Solver::step_once(double dt) {
           s2 += v * v;
         }
         vmax2 = std::max(vmax2, s2);
+        if (rho_trap) frho[i] += dt * fdrho[i];  // (the prediction the force pass corrects)
       }
       if (gper) {
 #pragma omp for schedule(static) nowait

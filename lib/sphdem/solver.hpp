@@ -9,6 +9,10 @@
 //   rho += dt Drho(x, v)           (continuity with the half-step velocity, in the first pass);
 //   a = a(x, rho, v + dt/2 a_old)  (velocity-dependent terms use the predicted velocity);
 //   v += dt/2 a.
+// densityIntegration trapezoidal (smoothingLength constant, with artificial viscosity): the
+// density is predicted, rho += dt Drho_old, with the drift; the force pass computes Drho from the
+// same pairs as a (v + dt/2 a_old, as the other velocity terms) and corrects the prediction to
+// rho_old + dt/2 (Drho_old + Drho): one pair pass a step instead of two.
 // The force evaluation runs only the stages of the active effects (see build_stages()).
 #pragma once
 #include <functional>
@@ -58,6 +62,11 @@ struct Model {
   // (Omega = 1); the pair loops take it as a scalar and the pack holds no per-slot h, 1/h, 4h^2, 1/Omega
   bool h_const = false;
   double h_uniform = 0;
+  // densityIntegration trapezoidal (h_const only): the step predicts rho^n + dt Drho^n for the
+  // pressure, and the momentum pass, which computes Drho^{n+1} from the same pairs, corrects it to
+  // rho^n + dt/2 (Drho^n + Drho^{n+1}): one pair pass per step instead of two
+  bool rho_trap = false;
+  static constexpr double kTrapezoidalMinAlpha = 0.1;  // (the artificial viscosity it needs: see resolve_model)
   ViscModel visc = ViscModel::Morris;
   double alpha_art = 0.0;
   Vec3 g = Vec3(0, 0, -9.81);

@@ -675,20 +675,33 @@ struct PairParams {
 // UH: one smoothing length h_u (smoothingLength constant): the two kernel gradients of a pair are
 // one, Omega = 1.
 // UM (with UH only): every slot's mass is p.m_uniform.
-template <class K, VK V, bool AV, bool UH, bool UM = false>
+// FU (densityIntegration trapezoidal, with UH only): the continuity equation's rate in the same
+// pass, from the same pairs: the pass records the candidates' masks itself at a build (there is no
+// continuity pass), and corrects each density from the end-of-step prediction the step made with
+// the old rate, rho^n + dt Drho^n, to rho^n + dt/2 (Drho^n + Drho^{n+1}).
+template <class K, VK V, bool AV, bool UH, bool UM = false, bool FU = false>
 void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum, const double h_u) {
+  static_assert(!FU || UH, "the fused continuity pass needs one smoothing length");
   auto& p = S.fp_;
   const double ih_u = 1.0 / h_u, h4_u = 4.0 * h_u * h_u, m_u = p.m_uniform;
+  const double hcut_u = filter_cut2(h_u, p.skin);  // (FU: the continuity pass's candidate test)
+  const double half = 0.5 * S.dt_pending_public();
   FluidSet& fl = S.fluid_mut();
   const std::int64_t n = static_cast<std::int64_t>(fl.size());
   const bool keep_pv = !fl.a_pv.empty(), geps = !fl.grad_eps.empty();
+  const bool reuse = !FU || p.reused;
   // the continuity pass of this step tested the same candidates (same positions and h): its
-  // masks give the neighbour lists (the stages run in that order after each pack)
-  if (p.cmask_epoch != p.epoch)
-    throw Error(Status::SPHDEM_ERR_INTERNAL, "momentum stage without the continuity stage's neighbour masks");
+  // masks give the neighbour lists (the stages run in that order after each pack); fused, this
+  // pass records them at a build and replays them otherwise
+  if (reuse && p.cmask_epoch != p.epoch)
+    throw Error(Status::SPHDEM_ERR_INTERNAL, FU ? "fused continuity and momentum stage: the reused neighbour structure has no recorded masks"
+                                                : "momentum stage without the continuity stage's neighbour masks");
+  if (FU && p.ncnt.size() != static_cast<std::size_t>(n)) p.ncnt.assign(static_cast<std::size_t>(n), 0);
   long long neigh = 0;
-  // split by the neighbour counts the continuity pass just took (see there)
-  const std::uint16_t* __restrict NC = p.ncnt.data();
+  // split by the neighbour counts the continuity pass just took (see there); fused, by the
+  // continuity pass's estimate (candidates and the neighbours this pass counted at the step before)
+  std::uint16_t* __restrict NC = p.ncnt.data();
+  const std::int64_t* __restrict at = p.cmask_at.data();
   long long bounds[kMaxTeam + 1];
   SplitShares& shares = S.balance_.momentum;
   int team = 1;
@@ -697,7 +710,11 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum, con
     NeighbourScratch& nb = S.scratch(omp_thread());
 #pragma omp single
     {
-      split_by_cost(n, omp_threads(), [&](long long a) { return NC[a] + kQueryCost; }, bounds, &shares);
+      if constexpr (FU)
+        split_by_cost(n, omp_threads(), [&](long long a) { return 16 * (at[a + 1] - at[a]) + 7 * NC[a] + kQueryCost; }, bounds,
+                      &shares);
+      else
+        split_by_cost(n, omp_threads(), [&](long long a) { return NC[a] + kQueryCost; }, bounds, &shares);
       team = omp_threads();
     }
     const double t0 = wall_seconds();
@@ -712,16 +729,24 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum, con
       const double rhoa = (AV || V == VK::Monaghan) ? p.rho[ka] : 0.0, irhoa = V == VK::Morris ? p.irho[ka] : 0.0;
       const double pa = p.pterm[ka];
       const double ioa = UH ? 1.0 : p.iomega[ka];
-      const int cnt = gather_replayed(p.grid, p.cell_of_slot(ka), nb, p.cmask.data() + p.cmask_at[a]);
+      const std::int32_t cell = p.cell_of_slot(ka);
+      const int cnt = reuse ? gather_replayed(p.grid, cell, nb, p.cmask.data() + p.cmask_at[a])
+                            : gather_recorded(p.grid, cell, nb, p.cmask.data() + p.cmask_at[a],
+                                              [&](std::int32_t b, std::int32_t e, std::int32_t* out, int n, MaskWriter& wr) {
+                                                return filter_range<true, false, true, MaskWriter&, false>(
+                                                    p.x.data(), p.y.data(), p.z.data(), nullptr, b, e, xa, ya, za, hcut_u,
+                                                    out, n, wr, p.skin);
+                                              });
+      if constexpr (FU) NC[a] = static_cast<std::uint16_t>(std::min(cnt, 65535));
       const std::int32_t* __restrict idx = nb.idx.data();
       const double *__restrict X = p.x.data(), *__restrict Y = p.y.data(), *__restrict Z = p.z.data();
       const double *__restrict VX = p.vx.data(), *__restrict VY = p.vy.data(), *__restrict VZ = p.vz.data();
       const double *__restrict M = p.m.data(), *__restrict IH = p.ih.data(), *__restrict H = p.h.data();
       const double *__restrict PT = p.pterm.data(), *__restrict IOM = p.iomega.data();
       const double *__restrict RHO = p.rho.data(), *__restrict IRHO = p.irho.data();
-      double ax = 0, ay = 0, az = 0, vx = 0, vy = 0, vz = 0;
+      double ax = 0, ay = 0, az = 0, vx = 0, vy = 0, vz = 0, dr = 0;
       long long nn = 0;
-#pragma omp simd reduction(+ : ax, ay, az, vx, vy, vz, nn)
+#pragma omp simd reduction(+ : ax, ay, az, vx, vy, vz, nn, dr)
       for (int q = 0; q < cnt; ++q) {
         const std::int32_t k = idx[q];
         const double dx = xa - X[k], dy = ya - Y[k], dz = za - Z[k];
@@ -734,6 +759,8 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum, con
         const double mb = UM ? m_u : M[k];
         const double dvx = vxa - VX[k], dvy = vya - VY[k], dvz = vza - VZ[k];
         const double vdotr = dvx * dx + dvy * dy + dvz * dz;
+        // (FU) the continuity equation: Drho_a/Dt = sum_b m_b (v_a - v_b) . r_ab F_ab
+        if constexpr (FU) dr += UM ? vdotr * Fa : mb * vdotr * Fa;
         // pressure: -m_b [P_a/(Om_a rho_a^2) F_a + P_b/(Om_b rho_b^2) F_b] r_ab
         double s = UH ? -mb * (pa + PT[k]) * Fa : -mb * (pa * Fa + PT[k] * Fb);
         // the mean gradient factor (F_a/Omega_a + F_b/Omega_b)/2
@@ -766,6 +793,11 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum, con
         az += s * dz;
       }
       fl.a[a] = Vec3(ax + vx, ay + vy, az + vz);
+      if constexpr (FU) {
+        const double rate = UM ? m_u * dr : dr;
+        fl.rho[a] += half * (rate - fl.drho[a]);  // (the pressure above was taken from the prediction)
+        fl.drho[a] = rate;
+      }
       // the resolved acceleration the grains interpolate: pressure (with the model-A P grad(eps)/rho
       // term the body-force stage adds) and viscosity
       if (keep_pv) fl.a_pv[a] = fl.a[a] + (geps ? ((p.P[ka] / fl.rho[a]) * fl.grad_eps[a]).eval() : Vec3::Zero().eval());
@@ -775,21 +807,22 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum, con
   }
   shares.update(team);
   nsum = static_cast<double>(neigh);
+  if constexpr (FU) p.cmask_epoch = p.epoch;
 }
 
-template <class K, bool UH, bool UM = false>
+template <class K, bool UH, bool UM = false, bool FU = false>
 void dispatch_visc(Solver& S, const Model& m, const Effects& e, const PairParams& pp, int nt, double& ns) {
   const bool av = e.artificialViscosity && m.alpha_art > 0;
   const double hu = UH ? m.h_uniform : 1.0;
   if (!e.viscosity) {
-    if (av) force_loop<K, VK::None, true, UH, UM>(S, pp, nt, ns, hu);
-    else force_loop<K, VK::None, false, UH, UM>(S, pp, nt, ns, hu);
+    if (av) force_loop<K, VK::None, true, UH, UM, FU>(S, pp, nt, ns, hu);
+    else force_loop<K, VK::None, false, UH, UM, FU>(S, pp, nt, ns, hu);
   } else if (m.visc == ViscModel::Morris) {
-    if (av) force_loop<K, VK::Morris, true, UH, UM>(S, pp, nt, ns, hu);
-    else force_loop<K, VK::Morris, false, UH, UM>(S, pp, nt, ns, hu);
+    if (av) force_loop<K, VK::Morris, true, UH, UM, FU>(S, pp, nt, ns, hu);
+    else force_loop<K, VK::Morris, false, UH, UM, FU>(S, pp, nt, ns, hu);
   } else {
-    if (av) force_loop<K, VK::Monaghan, true, UH, UM>(S, pp, nt, ns, hu);
-    else force_loop<K, VK::Monaghan, false, UH, UM>(S, pp, nt, ns, hu);
+    if (av) force_loop<K, VK::Monaghan, true, UH, UM, FU>(S, pp, nt, ns, hu);
+    else force_loop<K, VK::Monaghan, false, UH, UM, FU>(S, pp, nt, ns, hu);
   }
 }
 }  // namespace
@@ -805,7 +838,11 @@ void Solver::stage_fluid_forces() {
   const bool wc2 = mdl_.kernel == KernelType::WendlandC2;
   if (mdl_.h_const) {
     // (the uniform-mass loops for the Wendland kernel only, the one the matching configurations use)
-    if (wc2 && fp_.m_uniform > 0) dispatch_visc<WendlandC2, true, true>(*this, mdl_, eff_, pp, nt, neighbour_sum_);
+    if (mdl_.rho_trap) {  // (densityIntegration trapezoidal: the continuity equation in this pass)
+      if (wc2 && fp_.m_uniform > 0) dispatch_visc<WendlandC2, true, true, true>(*this, mdl_, eff_, pp, nt, neighbour_sum_);
+      else if (wc2) dispatch_visc<WendlandC2, true, false, true>(*this, mdl_, eff_, pp, nt, neighbour_sum_);
+      else dispatch_visc<CubicSpline, true, false, true>(*this, mdl_, eff_, pp, nt, neighbour_sum_);
+    } else if (wc2 && fp_.m_uniform > 0) dispatch_visc<WendlandC2, true, true>(*this, mdl_, eff_, pp, nt, neighbour_sum_);
     else if (wc2) dispatch_visc<WendlandC2, true>(*this, mdl_, eff_, pp, nt, neighbour_sum_);
     else dispatch_visc<CubicSpline, true>(*this, mdl_, eff_, pp, nt, neighbour_sum_);
   } else {

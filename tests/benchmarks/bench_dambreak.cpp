@@ -42,6 +42,9 @@ int main(int argc, char** argv) {
   const std::string final_file = a.str("final", "");
   const double skin = a.real("skin", -1.0);  // system/sphSchemes/parallel/neighbourSkin (< 0: the default)
   const std::string shares = a.str("shares", "measured");  // system/sphSchemes/parallel/threadShares
+  // system/sphSchemes/densityIntegration (match mode: trapezoidal, one pair pass a step; endOfStep:
+  // the continuity pass of its own that LIGGGHTS's sph/density/continuity makes)
+  const std::string density = a.str("density", "");
   a.check_unused();
   if (mode != "match" && mode != "default") {
     std::fprintf(stderr, "mode must be match or default\n");
@@ -102,6 +105,7 @@ int main(int argc, char** argv) {
     SPHDEM_CHECK(s, sphdem_param_set_word(s, "constant/physicsProperties/effects", "(fluid artificialViscosity gravity walls)"));
     SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/physicsProperties/artificialViscosity/alpha", 0.25));
     SPHDEM_CHECK(s, sphdem_param_set_word(s, "system/sphSchemes/smoothingLength", "constant"));
+    if (!density.empty()) SPHDEM_CHECK(s, sphdem_param_set_word(s, "system/sphSchemes/densityIntegration", density.c_str()));
     dt_fixed = 0.25 * h / (1.1 * c0);
     SPHDEM_CHECK(s, sphdem_param_set_bool(s, "system/controlDict/adjustTimeStep", 0));
     SPHDEM_CHECK(s, sphdem_param_set_real(s, "system/controlDict/deltaT", dt_fixed));

@@ -8,7 +8,7 @@ WORK=$1
 CASE=$2
 shift 2
 expect_pass=0
-d=$(fresh_case "$CASE" "chain_$CASE")
+d=$(fresh_case "$CASE" "chain_${CHAIN_NAME:-$CASE}")  # (CHAIN_NAME: two tests of one case apart)
 for a in "$@"; do
   if [ "$a" = --expect-pass ]; then expect_pass=1; continue; fi
   file=${a%%:*}; rest=${a#*:}; entry=${rest%%=*}; value=${rest#*=}

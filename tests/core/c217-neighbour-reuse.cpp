@@ -23,6 +23,8 @@ constexpr double kD = 0.01, kRho0 = 1000.0;
 struct Scene {
   bool periodic_x = false;  // the sliding layer (else the dam break)
   bool h_const = false;
+  bool trapezoidal = false;  // system/sphSchemes/densityIntegration trapezoidal (with h_const)
+  bool wavy = false;         // (the sliding layer) its x velocity varies along x: the density changes
   double skin = -1;  // < 0: the default
   int steps = 300;
   int sort_interval = 1000;  // (rebuilds then come from the drift)
@@ -50,12 +52,14 @@ sphdem_solver* make(const Scene& sc) {
   SPHDEM_CHECK(s, sphdem_param_set_real(s, "system/sphSchemes/hFactor", 1.3));
   SPHDEM_CHECK(s, sphdem_param_set_int(s, "system/sphSchemes/parallel/sortInterval", sc.sort_interval));
   if (sc.h_const) SPHDEM_CHECK(s, sphdem_param_set_word(s, "system/sphSchemes/smoothingLength", "constant"));
+  if (sc.trapezoidal) SPHDEM_CHECK(s, sphdem_param_set_word(s, "system/sphSchemes/densityIntegration", "trapezoidal"));
   if (sc.skin >= 0) SPHDEM_CHECK(s, sphdem_param_set_real(s, "system/sphSchemes/parallel/neighbourSkin", sc.skin));
   std::vector<double> fx, wx, v;
   if (sc.periodic_x) {
     add_box(fx, 0.0, X, 0.0, W, 0.0, 0.06);
     add_box(wx, 0.0, X, 0.0, W, -3 * kD, 0.0);
-    for (std::size_t i = 0; i < fx.size() / 3; ++i) v.insert(v.end(), {1.5, 0.4, 0.0});  // crosses both periodic faces
+    for (std::size_t i = 0; i < fx.size() / 3; ++i)  // crosses both periodic faces
+      v.insert(v.end(), {1.5 + (sc.wavy ? 0.3 * std::sin(2 * M_PI * fx[3 * i] / X) : 0.0), 0.4, 0.0});
   } else {
     add_box(fx, 0.0, 0.1, 0.0, W, 0.0, 0.2);
     add_box(wx, -3 * kD, X + 3 * kD, 0.0, W, -3 * kD, 0.0);  // floor
@@ -99,10 +103,11 @@ double max_diff(const Outcome& a, const Outcome& b) {
   return d / kD;
 }
 
-void compare(bool periodic_x, bool h_const) {
+void compare(bool periodic_x, bool h_const, bool trapezoidal = false) {
   Scene sc;
   sc.periodic_x = periodic_x;
   sc.h_const = h_const;
+  sc.trapezoidal = trapezoidal;
   sc.skin = 0;
   const Outcome every = run(sc);
   sc.skin = -1;
@@ -110,9 +115,10 @@ void compare(bool periodic_x, bool h_const) {
   sc.skin = 0.2;
   const Outcome wide = run(sc);
   const double d1 = max_diff(every, dflt), d2 = max_diff(every, wide);
-  std::printf("%s, h %s: %d steps, max |v| %.3f m/s; builds: %.0f searching every step, %.0f with the default skin, "
+  std::printf("%s, h %s%s: %d steps, max |v| %.3f m/s; builds: %.0f searching every step, %.0f with the default skin, "
               "%.0f with skin 0.2; max position difference %.2e and %.2e lattice spacings\n",
-              periodic_x ? "sliding periodic layer" : "dam break", h_const ? "constant" : "variable", sc.steps,
+              periodic_x ? "sliding periodic layer" : "dam break", h_const ? "constant" : "variable",
+              trapezoidal ? ", densityIntegration trapezoidal" : "", sc.steps,
               every.vmax, every.builds, dflt.builds, wide.builds, d1, d2);
   assert_true(every.builds == sc.steps);
   // reused, and rebuilt for the drift (no re-sort in these runs)
@@ -127,6 +133,9 @@ void test_dambreak_variable_h(void**) { compare(false, false); }
 void test_dambreak_constant_h(void**) { compare(false, true); }
 void test_sliding_layer_variable_h(void**) { compare(true, false); }
 void test_sliding_layer_constant_h(void**) { compare(true, true); }
+// the fused continuity and momentum pass records the candidates' masks itself at a build
+void test_dambreak_trapezoidal(void**) { compare(false, true, true); }
+void test_sliding_layer_trapezoidal(void**) { compare(true, true, true); }
 
 // Fluid and grains crossing the periodic faces at most steps (a jittered lattice moving across
 // the column of physics.md §4, grains among it, coupled both ways): the reused structure keeps a
@@ -234,13 +243,105 @@ void test_constant_h_fields(void**) {
   sphdem_destroy(&s);
 }
 
-void expect_init_error(sphdem_solver* s, const char* needle) {
+sphdem_solver* constant_h_box(const char* effects);
+
+void expect_init_error(sphdem_solver* s, const char* needle, const char* key = "smoothingLength") {
   const int rc = sphdem_initialize(s);
   const std::string msg = sphdem_last_error(s);
   std::printf("initialize: %d, %s\n", rc, msg.c_str());
   assert_int_not_equal(rc, SPHDEM_OK);
-  assert_non_null(std::strstr(msg.c_str(), "smoothingLength"));
+  assert_non_null(std::strstr(msg.c_str(), key));
   assert_non_null(std::strstr(msg.c_str(), needle));
+  sphdem_destroy(&s);
+}
+
+// densityIntegration trapezoidal. Its rate is the continuity pass's (the same pairs, at the
+// initial evaluation the same velocities); a step takes the pressure from rho^n + dt Drho^n and
+// leaves rho^{n+1} = rho^n + dt/2 (Drho^n + Drho^{n+1}); over 200 steps of the dam break the motion
+// stays that of the end-of-step drift to second order in dt.
+void test_trapezoidal_update(void**) {
+  Scene sc;
+  sc.h_const = true;
+  // the initial rates: the sliding layer with a velocity that varies along the flow
+  sc.periodic_x = true;
+  sc.wavy = true;
+  sphdem_solver* e = make(sc);
+  sc.trapezoidal = true;
+  sphdem_solver* s = make(sc);
+  const auto r0e = scenes::field(e, SPHDEM_PHASE_FLUID, "densityRate"), r0 = scenes::field(s, SPHDEM_PHASE_FLUID, "densityRate");
+  assert_int_equal(r0e.size(), r0.size());
+  double scale = 0, d0 = 0;
+  for (std::size_t i = 0; i < r0.size(); ++i) {
+    scale = std::max(scale, std::abs(r0e[i]));
+    d0 = std::max(d0, std::abs(r0[i] - r0e[i]));
+  }
+  sphdem_destroy(&e);
+  sphdem_destroy(&s);
+  // the steps: the dam break
+  sc.periodic_x = false;
+  sc.wavy = false;
+  sc.trapezoidal = false;
+  e = make(sc);
+  sc.trapezoidal = true;
+  s = make(sc);
+  for (int i = 0; i < 20; ++i) {
+    SPHDEM_CHECK(e, sphdem_step_once(e, 0, nullptr));
+    SPHDEM_CHECK(s, sphdem_step_once(s, 0, nullptr));
+  }
+  const auto rho_n = scenes::field(s, SPHDEM_PHASE_FLUID, "density"), rate_n = scenes::field(s, SPHDEM_PHASE_FLUID, "densityRate");
+  SPHDEM_CHECK(s, sphdem_step_once(s, 0, nullptr));
+  const double dt = scenes::info(s, "dt");
+  const auto rho_1 = scenes::field(s, SPHDEM_PHASE_FLUID, "density"), rate_1 = scenes::field(s, SPHDEM_PHASE_FLUID, "densityRate");
+  double upd = 0, moved = 0;
+  for (std::size_t i = 0; i < rho_n.size(); ++i) {
+    upd = std::max(upd, std::abs(rho_1[i] - (rho_n[i] + 0.5 * dt * (rate_n[i] + rate_1[i]))) / kRho0);
+    moved = std::max(moved, std::abs(rate_1[i] - rate_n[i]) * dt / kRho0);
+  }
+  for (int i = 0; i < 179; ++i) {
+    SPHDEM_CHECK(e, sphdem_step_once(e, 0, nullptr));
+    SPHDEM_CHECK(s, sphdem_step_once(s, 0, nullptr));
+  }
+  SPHDEM_CHECK(e, sphdem_step_once(e, 0, nullptr));
+  const auto xe = scenes::field(e, SPHDEM_PHASE_FLUID, "position"), xt = scenes::field(s, SPHDEM_PHASE_FLUID, "position");
+  const auto ve = scenes::field(e, SPHDEM_PHASE_FLUID, "velocity");
+  double dx = 0, vmax = 0;
+  for (std::size_t i = 0; i < xe.size(); ++i) dx = std::max(dx, std::abs(xe[i] - xt[i]));
+  for (double c : ve) vmax = std::max(vmax, std::abs(c));
+  std::printf("trapezoidal: initial rate against the continuity pass's %.2e (of %.2e kg/m^3/s); one step: "
+              "|rho^{n+1} - (rho^n + dt/2 (Drho^n + Drho^{n+1}))| / rho_0 = %.1e (the rate changed by %.1e rho_0 over dt); "
+              "after 200 steps (max |v| %.3f m/s) the positions differ from the end-of-step drift's by %.2e spacings\n",
+              d0, scale, upd, moved, vmax, dx / kD);
+  assert_true(scale > 0 && d0 <= 1e-12 * scale);
+  assert_true(moved > 1e-9);  // (the rate did change over the step: the test can tell the two updates apart)
+  assert_true(upd < 1e-13);
+  assert_true(vmax > 0.3);    // (the column is falling)
+  assert_true(dx < 1e-3 * kD);
+  sphdem_destroy(&e);
+  sphdem_destroy(&s);
+}
+
+// trapezoidal: variable h, and no or too little artificial viscosity, are input errors
+void test_trapezoidal_refusals(void**) {
+  const double x[6] = {0.5, 0.5, 0.5, 0.51, 0.5, 0.5}, m[2] = {1e-3, 1e-3};
+  sphdem_solver* s = constant_h_box("(fluid artificialViscosity)");
+  SPHDEM_CHECK(s, sphdem_param_set_word(s, "system/sphSchemes/smoothingLength", "variable"));
+  SPHDEM_CHECK(s, sphdem_param_set_word(s, "system/sphSchemes/densityIntegration", "trapezoidal"));
+  SPHDEM_CHECK(s, sphdem_fluid_add(s, 2, x, nullptr, m, nullptr, nullptr));
+  expect_init_error(s, "needs smoothingLength constant", "densityIntegration");
+  s = constant_h_box("(fluid)");
+  SPHDEM_CHECK(s, sphdem_param_set_word(s, "system/sphSchemes/densityIntegration", "trapezoidal"));
+  SPHDEM_CHECK(s, sphdem_fluid_add(s, 2, x, nullptr, m, nullptr, nullptr));
+  expect_init_error(s, "do not include artificialViscosity", "densityIntegration");
+  s = constant_h_box("(fluid artificialViscosity)");
+  SPHDEM_CHECK(s, sphdem_param_set_word(s, "system/sphSchemes/densityIntegration", "trapezoidal"));
+  SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/physicsProperties/artificialViscosity/alpha", 0.05));
+  SPHDEM_CHECK(s, sphdem_fluid_add(s, 2, x, nullptr, m, nullptr, nullptr));
+  expect_init_error(s, "alpha is 0.05", "densityIntegration");
+  s = constant_h_box("(fluid artificialViscosity)");
+  SPHDEM_CHECK(s, sphdem_param_set_word(s, "system/sphSchemes/densityIntegration", "trapezoidal"));
+  SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/physicsProperties/artificialViscosity/alpha", 0.1));
+  SPHDEM_CHECK(s, sphdem_fluid_add(s, 2, x, nullptr, m, nullptr, nullptr));
+  assert_int_equal(sphdem_initialize(s), SPHDEM_OK);
   sphdem_destroy(&s);
 }
 
@@ -303,6 +404,8 @@ int main() {
                               cmocka_unit_test(test_sliding_layer_variable_h), cmocka_unit_test(test_sliding_layer_constant_h),
                               cmocka_unit_test(test_periodic_crossings_coupled),
                               cmocka_unit_test(test_host_fields), cmocka_unit_test(test_constant_h_fields), cmocka_unit_test(test_constant_h_refuses_two_masses),
-                              cmocka_unit_test(test_constant_h_refuses_coupling)};
+                              cmocka_unit_test(test_constant_h_refuses_coupling), cmocka_unit_test(test_dambreak_trapezoidal),
+                              cmocka_unit_test(test_sliding_layer_trapezoidal), cmocka_unit_test(test_trapezoidal_update),
+                              cmocka_unit_test(test_trapezoidal_refusals)};
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

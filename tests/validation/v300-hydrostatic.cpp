@@ -12,12 +12,17 @@
 #include "common/scenes.hpp"
 #include "core/cmocka_cxx.hpp"
 
+// alpha > 0: with artificial viscosity; trapezoidal: densityIntegration trapezoidal (needs h_const)
 static void run(int NX, const char* kernel, double* max_err, double* max_speed_ratio, bool damped = true,
-                double tend = 0.04, bool h_const = false) {
+                double tend = 0.04, bool h_const = false, double alpha = 0, bool trapezoidal = false) {
   scenes::Column c;
   c.NX = NX;
-  sphdem_solver* s = scenes::column_solver(c, damped ? "(fluid viscosity gravity walls damping)" : "(fluid viscosity gravity walls)");
+  const char* effects = damped ? "(fluid viscosity gravity walls damping)"
+                               : alpha > 0 ? "(fluid viscosity artificialViscosity gravity walls)" : "(fluid viscosity gravity walls)";
+  sphdem_solver* s = scenes::column_solver(c, effects);
   SPHDEM_CHECK(s, sphdem_param_set_word(s, "system/sphSchemes/kernel", kernel));
+  if (alpha > 0) SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/physicsProperties/artificialViscosity/alpha", alpha));
+  if (trapezoidal) SPHDEM_CHECK(s, sphdem_param_set_word(s, "system/sphSchemes/densityIntegration", "trapezoidal"));
   if (h_const) {
     // one smoothing length h = 1.5 D: particles of one mass rho_0 D^3 (the hydrostatic densities kept)
     SPHDEM_CHECK(s, sphdem_param_set_word(s, "system/sphSchemes/smoothingLength", "constant"));
@@ -46,8 +51,9 @@ static void run(int NX, const char* kernel, double* max_err, double* max_speed_r
     e = std::max(e, std::abs(P[i] - Pex) / Pex);
     ++counted;
   }
-  std::printf("hydrostatic NX=%d %s %s%s t=%.3f s: max |P - rho g (H - z)| / (rho g (H - z)) = %.4f over %d particles, max|v|/c_s = %.2e\n",
-              NX, kernel, damped ? "relaxed" : "undamped", h_const ? " constant h" : "", t, e, counted, vmax / c.cs);
+  std::printf("hydrostatic NX=%d %s %s%s%s t=%.3f s: max |P - rho g (H - z)| / (rho g (H - z)) = %.4f over %d particles, max|v|/c_s = %.2e\n",
+              NX, kernel, damped ? "relaxed" : "undamped", h_const ? " constant h" : "",
+              trapezoidal ? " densityIntegration trapezoidal" : "", t, e, counted, vmax / c.cs);
   assert_true(counted > 0);
   *max_err = e;
   *max_speed_ratio = vmax / c.cs;
@@ -88,9 +94,19 @@ static void test_undamped_stays_at_rest(void**) {
   assert_true(e < 0.05);   // acoustic ringing only
 }
 
+// densityIntegration trapezoidal with the least artificial viscosity it accepts (alpha 0.1): at rest,
+// undamped, for 80 ms (without artificial viscosity this column blows up at t = 65 ms; alpha 0.05
+// lets its pressure error grow to 6 % in 80 ms)
+static void test_trapezoidal_stays_at_rest(void**) {
+  double e, v;
+  run(10, "wendlandC2", &e, &v, false, 0.08, true, 0.1, true);
+  assert_true(v < 1e-4);
+  assert_true(e < 0.05);
+}
+
 int main() {
   const CMUnitTest tests[] = {cmocka_unit_test(test_wendland_nx10), cmocka_unit_test(test_cubic_nx10),
                               cmocka_unit_test(test_wendland_nx14), cmocka_unit_test(test_wendland_nx10_constant_h),
-                              cmocka_unit_test(test_undamped_stays_at_rest)};
+                              cmocka_unit_test(test_undamped_stays_at_rest), cmocka_unit_test(test_trapezoidal_stays_at_rest)};
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
