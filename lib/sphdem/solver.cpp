@@ -499,16 +499,17 @@ void Solver::build_stages() {
   if (eff_.fluid) {
     stages_.push_back({"fluid.pack", &Solver::stage_fluid_pack});
     if (mdl_.rho_trap) {
-      // (the density predicted by the step: the pressure first; the walls' velocities from the
-      // fluid's end-of-step estimate, which the force pass's continuity term uses too)
+      // (the density predicted by the step: the pressure first, then the walls' velocities and
+      // pressures in one pass, from the fluid's end-of-step estimates, which the force pass's
+      // continuity term uses too)
       stages_.push_back({"fluid.eos", &Solver::stage_fluid_eos});
-      if (eff_.walls) stages_.push_back({"walls.velocity", &Solver::stage_walls_velocity});
+      if (eff_.walls) stages_.push_back({"walls.velocity+pressure", &Solver::stage_walls_both});
     } else {
       if (eff_.walls) stages_.push_back({"walls.velocity", &Solver::stage_walls_velocity});
       stages_.push_back({mdl_.h_const ? "fluid.continuity" : "fluid.continuity+gradh", &Solver::stage_fluid_continuity});
       stages_.push_back({"fluid.eos", &Solver::stage_fluid_eos});
+      if (eff_.walls) stages_.push_back({"walls.pressure", &Solver::stage_walls_pressure});
     }
-    if (eff_.walls) stages_.push_back({"walls.pressure", &Solver::stage_walls_pressure});
     std::string n = mdl_.rho_trap ? "fluid.continuity+momentum" : "fluid.momentum";
     if (eff_.viscosity) n += "+viscosity";
     if (eff_.artificialViscosity) n += "+artificialViscosity";

@@ -245,8 +245,9 @@ class Solver {
   void stage_fluid_continuity();   // Omega, Drho/Dt, rho^{n+1}
   void stage_fluid_eos();          // pressure; packed fields for the momentum pass
   void stage_walls_pressure();     // wall pressure and viscous partner velocity
+  void stage_walls_both();         // both in one pass (densityIntegration trapezoidal)
   void stage_fluid_forces();       // momentum: pressure, viscosity, artificial viscosity
-  void wall_extrapolate(bool with_pressure);
+  void wall_extrapolate(bool with_pressure, bool sole = false);
   void stage_contacts();
   void dem_substeps(double dt);    // grain-only sub-cycles inside a fluid step (substeps > 1)
   void stage_coupling();

@@ -412,8 +412,11 @@ inline int gather_replayed(const CellGrid& grid, std::int32_t cell, NeighbourScr
   return cnt;
 }
 
+// sole (with_pressure only): no velocity pass ran before this one (densityIntegration
+// trapezoidal, where the fluid's pressure is known before any pair pass): this pass records the
+// candidates' masks at a build itself, and sets the velocities as the velocity pass does.
 template <class K>
-void wall_loop(Solver& S, const Model& mdl, WallSet& wl, bool with_pressure, int nt) {
+void wall_loop(Solver& S, const Model& mdl, WallSet& wl, bool with_pressure, int nt, bool sole = false) {
   auto& p = S.fp_;
   const std::int64_t nws = static_cast<std::int64_t>(p.wall_slots.size());
   const double B = mdl.B, rho0 = mdl.rho0, gam = mdl.gamma, igam = 1.0 / mdl.gamma;
@@ -421,7 +424,7 @@ void wall_loop(Solver& S, const Model& mdl, WallSet& wl, bool with_pressure, int
   // the pressure pass replays the candidates the velocity pass of this step kept (same positions
   // and h): the stages run in that order after each pack
   // the velocity pass of a step that reuses the pack's structure replays its masks as well
-  const bool replay = with_pressure || p.reused;
+  const bool replay = (with_pressure && !sole) || p.reused;
   const bool uh = mdl.h_const;  // one smoothing length: no per-slot 1/h, 4h^2 in the pack
   const double ih_u = uh ? 1.0 / mdl.h_uniform : 0.0;
   const double h4_u = filter_cut2(mdl.h_uniform, p.skin);
@@ -533,18 +536,19 @@ void wall_loop(Solver& S, const Model& mdl, WallSet& wl, bool with_pressure, int
     if (p.has_irho) p.irho[s] = p.irho[o];
     p.pterm[s] = p.pterm[o];
   }
-  if (!with_pressure) p.wmask_epoch = p.epoch;  // (this pack's masks recorded, or replayed)
+  if (!with_pressure || sole) p.wmask_epoch = p.epoch;  // (this pack's masks recorded, or replayed)
 }
 }  // namespace
 
-void Solver::wall_extrapolate(bool with_pressure) {
+void Solver::wall_extrapolate(bool with_pressure, bool sole) {
   const int nt = resolve_threads(mdl_.threads);
-  if (mdl_.kernel == KernelType::WendlandC2) wall_loop<WendlandC2>(*this, mdl_, wl_, with_pressure, nt);
-  else wall_loop<CubicSpline>(*this, mdl_, wl_, with_pressure, nt);
+  if (mdl_.kernel == KernelType::WendlandC2) wall_loop<WendlandC2>(*this, mdl_, wl_, with_pressure, nt, sole);
+  else wall_loop<CubicSpline>(*this, mdl_, wl_, with_pressure, nt, sole);
 }
 
 void Solver::stage_walls_velocity() { wall_extrapolate(false); }
 void Solver::stage_walls_pressure() { wall_extrapolate(true); }
+void Solver::stage_walls_both() { wall_extrapolate(true, true); }
 
 // First neighbour pass: the grad-h term Omega_a and the continuity equation, evaluated with the
 // half-step velocities at the new positions; the density is then drifted,

@@ -12,7 +12,10 @@
 //                 smoothingLength constant: no grad-h term, as LIGGGHTS), Tait gamma 7,
 //                 rho0 1000, c0 = 32.85 m/s, artificial viscosity alpha 0.25 and no physical
 //                 viscosity (effects fluid artificialViscosity gravity walls), fixed
-//                 dt = 0.25 h / (1.1 c0) (adjustTimeStep false, deltaT).
+//                 dt = 0.25 h / (1.1 c0) (adjustTimeStep false, deltaT); the density integrated
+//                 trapezoidally, its rate computed in the force pass (densityIntegration trapezoidal:
+//                 one pair pass a step; density=endOfStep: the continuity pass of its own before the
+//                 pressure, the order of LIGGGHTS's sph/density/continuity).
 //   mode=default  sphdem's own defaults on the same particles and c0: effects auto (fluid
 //                 viscosity gravity walls: Morris viscosity, nu = 1e-6), hFactor 1.5, adaptive dt.
 //
@@ -20,7 +23,7 @@
 // LIGGGHTS's evolve their density by continuity ("dynamic boundary"). Same particles, different
 // wall model.
 //
-// Usage: bench_dambreak dx=0.02 steps=50 threads=1 mode=match warmup=3 [backup=0] [skin=S] [shares=equal] [setup_only=1]
+// Usage: bench_dambreak dx=0.02 steps=50 threads=1 mode=match warmup=3 [density=endOfStep|trapezoidal] [backup=0] [skin=S] [shares=equal] [setup_only=1]
 //        [final=F]  (the state after the measured steps to file F, for comparisons of two builds)
 // (backup=0: without the blow-up guard's per-step copy of the state, system/sphSchemes/guard/backup)
 // Prints one "RESULT key=value ..." line (fluid particle-steps/s over the measured steps, after
@@ -42,9 +45,8 @@ int main(int argc, char** argv) {
   const std::string final_file = a.str("final", "");
   const double skin = a.real("skin", -1.0);  // system/sphSchemes/parallel/neighbourSkin (< 0: the default)
   const std::string shares = a.str("shares", "measured");  // system/sphSchemes/parallel/threadShares
-  // system/sphSchemes/densityIntegration (match mode: trapezoidal, one pair pass a step; endOfStep:
-  // the continuity pass of its own that LIGGGHTS's sph/density/continuity makes)
-  const std::string density = a.str("density", "");
+  // system/sphSchemes/densityIntegration in match mode (mode=default: sphdem's default, endOfStep)
+  const std::string density = a.str("density", "trapezoidal");
   a.check_unused();
   if (mode != "match" && mode != "default") {
     std::fprintf(stderr, "mode must be match or default\n");
@@ -105,7 +107,7 @@ int main(int argc, char** argv) {
     SPHDEM_CHECK(s, sphdem_param_set_word(s, "constant/physicsProperties/effects", "(fluid artificialViscosity gravity walls)"));
     SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/physicsProperties/artificialViscosity/alpha", 0.25));
     SPHDEM_CHECK(s, sphdem_param_set_word(s, "system/sphSchemes/smoothingLength", "constant"));
-    if (!density.empty()) SPHDEM_CHECK(s, sphdem_param_set_word(s, "system/sphSchemes/densityIntegration", density.c_str()));
+    SPHDEM_CHECK(s, sphdem_param_set_word(s, "system/sphSchemes/densityIntegration", density.c_str()));
     dt_fixed = 0.25 * h / (1.1 * c0);
     SPHDEM_CHECK(s, sphdem_param_set_bool(s, "system/controlDict/adjustTimeStep", 0));
     SPHDEM_CHECK(s, sphdem_param_set_real(s, "system/controlDict/deltaT", dt_fixed));

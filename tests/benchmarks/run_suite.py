@@ -3,8 +3,10 @@
 
 Workloads (tests/benchmarks/README.md says how each configuration matches its peer):
   dambreak  3D dam break of peers/in.sph_dambreak_liggghts at dx = 0.03, 0.02, 0.013 m (25k, 85k,
-            300k fluid): sphdem matching the peer's numerics (bench_dambreak mode=match) and with
-            its own defaults (mode=default); LIGGGHTS on 1 and 2 MPI ranks; PySPH 1.0b1
+            300k fluid): sphdem matching the peer's numerics (bench_dambreak mode=match, the density
+            integrated trapezoidally with its rate from the force pass; and mode=match
+            density=endOfStep, a continuity pass of its own as LIGGGHTS's) and with its own
+            defaults (mode=default); LIGGGHTS on 1 and 2 MPI ranks; PySPH 1.0b1
             (pysph.examples.dam_break_3d --openmp) on 1 and 2 threads.
   settle    grain settling of peers/in.dem_lammps at 10k (25x25x16) and 50k (50x50x20) grains:
             settle phase, then the measured phase on the settled bed; sphdem (bench_settle, the
@@ -50,6 +52,8 @@ PY = "/usr/bin/python3"
 # Step counts: full suite and --quick. (steps, for sphdem / LIGGGHTS / PySPH)
 DAMBREAK_STEPS = {0.03: (150, 150, 60), 0.02: (80, 80, 30), 0.013: (40, 40, 20)}
 DAMBREAK_STEPS_QUICK = {0.03: (20, 20, 5)}
+DAMBREAK_CODES = (("sphdem match", ["mode=match"]), ("sphdem match endOfStep", ["mode=match", "density=endOfStep"]),
+                  ("sphdem default", ["mode=default"]))
 SETTLE_SIZES = {"10k": (25, 25, 16), "50k": (50, 50, 20)}
 SETTLE_STEPS = {"10k": (3000, 2000), "50k": (3000, 2000)}  # (nsettle, nrun): the input's defaults
 SETTLE_STEPS_QUICK = {"10k": (500, 200)}
@@ -285,13 +289,15 @@ class Suite:
             s_sph, s_lig, s_py = (self.scaled(n) for n in steps_of.get(dx, (max(10, int(40 * (0.013 / dx) ** 3)),) * 2 + (15,)))
             size = f"dx={dx:g}"
             print(f"\n== dam break, {size}", flush=True)
-            for mode in ("match", "default"):
+            # match: densityIntegration trapezoidal (one pair pass a step); match endOfStep: the
+            # continuity pass of its own before the pressure, in the order of LIGGGHTS's
+            # sph/density/continuity (two pair passes a step, as LIGGGHTS)
+            for code, args in DAMBREAK_CODES:
                 for th in (1, 2):
-                    rc, out, _ = self.run([self.bench("bench_dambreak"), f"dx={dx}", f"steps={s_sph}", f"threads={th}",
-                                           f"mode={mode}", "warmup=3"], env={"OMP_NUM_THREADS": str(th)},
-                                          label=f"sphdem {mode} dx={dx} {th}t", measure=True)
+                    rc, out, _ = self.run([self.bench("bench_dambreak"), f"dx={dx}", f"steps={s_sph}", f"threads={th}"]
+                                          + args + ["warmup=3"], env={"OMP_NUM_THREADS": str(th)},
+                                          label=f"{code} dx={dx} {th}t", measure=True)
                     r = self.result(out)
-                    code = f"sphdem {mode}"
                     if rc != 0 or not r:
                         self.fail_row("dambreak", size, code, th, f"failed (exit {rc})")
                         continue
@@ -603,9 +609,18 @@ class Suite:
                 rat.append((s, a["psteps"] / b["psteps"]))
         if rat:
             out.append(f"  dam break, matching config, 2 threads >= 2x LIGGGHTS 2 ranks at every size: "
-                       + ", ".join(f"{s} {v:.2f}x" for s, v in rat) + f"  -> {verdict(all(v >= 2 for _, v in rat))}")
+                       + ", ".join(f"{s} {v:.2f}x" for s, v in rat) + f"  -> {verdict(all(v >= 2 for _, v in rat))}"
+                       + " (densityIntegration trapezoidal: one pair pass a step)")
         else:
             out.append("  dam break vs LIGGGHTS 2 ranks: not measured")
+        rat = []
+        for s in db_sizes:
+            a, b = self.find("dambreak", s, "sphdem match endOfStep", 2), self.find("dambreak", s, "LIGGGHTS", 2)
+            if a and b:
+                rat.append((s, a["psteps"] / b["psteps"]))
+        if rat:
+            out.append(f"    the same with densityIntegration endOfStep (two pair passes a step, as LIGGGHTS): "
+                       + ", ".join(f"{s} {v:.2f}x" for s, v in rat))
         rat = []
         for s in db_sizes:
             a, b = self.find("dambreak", s, "sphdem match", 2), self.find("dambreak", s, "PySPH (2 evals/step)", 2)
@@ -624,7 +639,8 @@ class Suite:
         else:
             out.append("  grain settling vs LAMMPS 2 ranks at 50k: not measured")
         gl = []
-        for part, code in (("dambreak", "sphdem match"), ("dambreak", "sphdem default"), ("settle", "sphdem")):
+        for part, code in (("dambreak", "sphdem match"), ("dambreak", "sphdem match endOfStep"), ("dambreak", "sphdem default"),
+                           ("settle", "sphdem")):
             sizes = [s for s in dict.fromkeys(r["size"] for r in self.rows if r["part"] == part)]
             if len(sizes) < 2:
                 continue
@@ -652,7 +668,7 @@ class Suite:
                and r["particles"] > 250000]
         if mem:
             out.append("  peak memory <= 0.5 KiB per particle at 300k (VmHWM / fluid particles): "
-                       + ", ".join(f"{c.split()[1]} {t}t {k:.3f}" for c, t, k in mem)
+                       + ", ".join(f"{c[len('sphdem '):]} {t}t {k:.3f}" for c, t, k in mem)
                        + f"  -> {verdict(all(k <= 0.5 for _, _, k in mem))}")
         else:
             out.append("  peak memory at 300k: not measured")
