@@ -120,8 +120,15 @@ add_test(NAME case-restart COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/case/restart.s
 # each write so that a restart continues the same sums
 add_test(NAME case-restart-fluid COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/case/restart.sh ${CMAKE_CURRENT_BINARY_DIR}/casework damBreak 0.02 0.01
          system/seedDict:fluid/spacing=0.0075)
-set_tests_properties(case-bad-inputs case-restart case-restart-fluid PROPERTIES LABELS case ENVIRONMENT "${SPHDEM_CASE_ENV}" TIMEOUT 300)
-set_tests_properties(case-restart case-restart-fluid PROPERTIES PROCESSORS 1)
+# the same with densityIntegration trapezoidal: the density's rate of the last force pass, written
+# with the state, starts the restarted step's prediction
+add_test(NAME case-restart-trapezoidal COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/case/restart.sh ${CMAKE_CURRENT_BINARY_DIR}/casework damBreak 0.02 0.01
+         system/seedDict:fluid/density=uniform system/sphSchemes:smoothingLength=constant
+         system/sphSchemes:hFactor=1.3 system/sphSchemes:densityIntegration=trapezoidal
+         "constant/physicsProperties:effects=(fluid artificialViscosity gravity walls)" constant/physicsProperties:artificialViscosity/alpha=0.25)
+set_tests_properties(case-bad-inputs case-restart case-restart-fluid case-restart-trapezoidal PROPERTIES LABELS case ENVIRONMENT "${SPHDEM_CASE_ENV}" TIMEOUT 300)
+set_tests_properties(case-restart-trapezoidal PROPERTIES ENVIRONMENT "${SPHDEM_CASE_ENV};RESTART_NAME=trapezoidal")
+set_tests_properties(case-restart case-restart-fluid case-restart-trapezoidal PROPERTIES PROCESSORS 1)
 # The keyword reference is generated from the declarations: the committed copy must not drift.
 add_test(NAME case-keyword-reference
   COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:sphdemKeywords> -DREF=${PROJECT_SOURCE_DIR}/utilities/KEYWORDS.md

@@ -8,8 +8,9 @@ CASE=${2:-singleParticleSedimentation}
 END=${3:-0.004}
 SPLIT=${4:-0.0025}
 shift 4 2>/dev/null || shift $#
-a=$(fresh_case "$CASE" "restart_full_$CASE")
-b=$(fresh_case "$CASE" "restart_split_$CASE")
+# (RESTART_NAME: two tests of one case apart)
+a=$(fresh_case "$CASE" "restart_full_${RESTART_NAME:-$CASE}")
+b=$(fresh_case "$CASE" "restart_split_${RESTART_NAME:-$CASE}")
 for d in "$a" "$b"; do
   setdict "$d" system/sphSchemes parallel/threads 1
   setdict "$d" system/controlDict endTime "$END"
