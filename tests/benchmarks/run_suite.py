@@ -601,31 +601,27 @@ class Suite:
         def verdict(ok):
             return "MET" if ok else "NOT MET"
         db_sizes = [s for s in dict.fromkeys(r["size"] for r in self.rows if r["part"] == "dambreak")]
+
+        def db_ratios(code, peer):  # (size, code's 2-thread rate / peer's 2-thread rate) where both ran
+            rat = []
+            for s in db_sizes:
+                a, b = self.find("dambreak", s, code, 2), self.find("dambreak", s, peer, 2)
+                if a and b:
+                    rat.append((s, a["psteps"] / b["psteps"]))
+            return rat
         # 1: sphdem match 2t >= 2x LIGGGHTS 2 ranks at every size
-        rat = []
-        for s in db_sizes:
-            a, b = self.find("dambreak", s, "sphdem match", 2), self.find("dambreak", s, "LIGGGHTS", 2)
-            if a and b:
-                rat.append((s, a["psteps"] / b["psteps"]))
+        rat = db_ratios("sphdem match", "LIGGGHTS")
         if rat:
             out.append(f"  dam break, matching config, 2 threads >= 2x LIGGGHTS 2 ranks at every size: "
                        + ", ".join(f"{s} {v:.2f}x" for s, v in rat) + f"  -> {verdict(all(v >= 2 for _, v in rat))}"
                        + " (densityIntegration trapezoidal: one pair pass a step)")
         else:
             out.append("  dam break vs LIGGGHTS 2 ranks: not measured")
-        rat = []
-        for s in db_sizes:
-            a, b = self.find("dambreak", s, "sphdem match endOfStep", 2), self.find("dambreak", s, "LIGGGHTS", 2)
-            if a and b:
-                rat.append((s, a["psteps"] / b["psteps"]))
+        rat = db_ratios("sphdem match endOfStep", "LIGGGHTS")
         if rat:
             out.append(f"    the same with densityIntegration endOfStep (two pair passes a step, as LIGGGHTS): "
                        + ", ".join(f"{s} {v:.2f}x" for s, v in rat))
-        rat = []
-        for s in db_sizes:
-            a, b = self.find("dambreak", s, "sphdem match", 2), self.find("dambreak", s, "PySPH (2 evals/step)", 2)
-            if a and b:
-                rat.append((s, a["psteps"] / b["psteps"]))
+        rat = db_ratios("sphdem match", "PySPH (2 evals/step)")
         if rat:
             out.append(f"  dam break, matching config, 2 threads >= 10x PySPH 2 threads: "
                        + ", ".join(f"{s} {v:.2f}x" for s, v in rat) + f"  -> {verdict(all(v >= 10 for _, v in rat))}"
