@@ -556,6 +556,26 @@ void Solver::stage_walls_both() { wall_extrapolate(true, true); }
 // acoustic rho-v pair) keeps the scheme free of the slow acoustic instability that a kick of the
 // density with forward-predicted values shows.
 namespace {
+// The fluid candidates of owned particle a (slot ka, in cell): the masks its build recorded,
+// replayed where the pack's structure is reused, else filtered within the squared cut-off cut2
+// and recorded (the first pair pass of a step: the continuity pass, or the fused one).
+template <bool UH>
+inline int fluid_candidates(Solver::FluidPacked& p, NeighbourScratch& nb, std::int64_t a, std::int32_t cell, double xa, double ya,
+                            double za, double cut2, bool reuse) {
+  std::uint8_t* masks = p.cmask.data() + p.cmask_at[a];
+  if (reuse) return gather_replayed(p.grid, cell, nb, masks);
+  return gather_recorded(p.grid, cell, nb, masks, [&](std::int32_t b, std::int32_t e, std::int32_t* out, int n, MaskWriter& wr) {
+    return filter_range<true, false, UH, MaskWriter&, !UH>(p.x.data(), p.y.data(), p.z.data(), UH ? nullptr : p.h.data(), b, e,
+                                                           xa, ya, za, cut2, out, n, wr, p.skin);
+  });
+}
+
+// The work of particle a in the first pair pass (see continuity_loop): its candidates (the masks'
+// bytes) and the neighbours the pass counted at the step before.
+inline long long first_pass_cost(const std::int64_t* at, const std::uint16_t* nc, long long a) {
+  return 16 * (at[a + 1] - at[a]) + 7 * nc[a] + kQueryCost;
+}
+
 // UH: one smoothing length h_u for every particle (smoothingLength constant): Omega = 1, no grad-h
 // sum, one cut-off.
 // UM (with UH only): every slot's mass is p.m_uniform, taken out of the sum.
@@ -585,8 +605,7 @@ void continuity_loop(Solver& S, const int nt, const double dt, const double h_u)
     NeighbourScratch& nb = S.scratch(omp_thread());
 #pragma omp single
     {
-      split_by_cost(n, omp_threads(), [&](long long a) { return 16 * (at[a + 1] - at[a]) + 7 * NC[a] + kQueryCost; }, bounds,
-                    &shares);
+      split_by_cost(n, omp_threads(), [&](long long a) { return first_pass_cost(at, NC, a); }, bounds, &shares);
       team = omp_threads();
     }
     const double t0 = wall_seconds();
@@ -598,14 +617,7 @@ void continuity_loop(Solver& S, const int nt, const double dt, const double h_u)
       const double iha = UH ? ih_u : p.ih[ka], ha4 = UH ? h4_u : filter_cut2(p.h[ka], p.skin);
       const double vxa = p.vx[ka], vya = p.vy[ka], vza = p.vz[ka];
       // a step that reuses the pack's structure replays the masks its build recorded
-      const std::int32_t cell = p.cell_of_slot(ka);
-      const int cnt = reuse ? gather_replayed(p.grid, cell, nb, p.cmask.data() + p.cmask_at[a])
-                            : gather_recorded(p.grid, cell, nb, p.cmask.data() + p.cmask_at[a],
-                                              [&](std::int32_t b, std::int32_t e, std::int32_t* out, int n, MaskWriter& wr) {
-                                                return filter_range<true, false, UH, MaskWriter&, !UH>(
-                                                    p.x.data(), p.y.data(), p.z.data(), UH ? nullptr : p.h.data(), b, e,
-                                                    xa, ya, za, ha4, out, n, wr, p.skin);
-                                              });
+      const int cnt = fluid_candidates<UH>(p, nb, a, p.cell_of_slot(ka), xa, ya, za, ha4, reuse);
       NC[a] = static_cast<std::uint16_t>(std::min(cnt, 65535));
       const std::int32_t* __restrict idx = nb.idx.data();
       const double *__restrict X = p.x.data(), *__restrict Y = p.y.data(), *__restrict Z = p.z.data();
@@ -715,8 +727,7 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum, con
 #pragma omp single
     {
       if constexpr (FU)
-        split_by_cost(n, omp_threads(), [&](long long a) { return 16 * (at[a + 1] - at[a]) + 7 * NC[a] + kQueryCost; }, bounds,
-                      &shares);
+        split_by_cost(n, omp_threads(), [&](long long a) { return first_pass_cost(at, NC, a); }, bounds, &shares);
       else
         split_by_cost(n, omp_threads(), [&](long long a) { return NC[a] + kQueryCost; }, bounds, &shares);
       team = omp_threads();
@@ -733,15 +744,13 @@ void force_loop(Solver& S, const PairParams& pp, const int nt, double& nsum, con
       const double rhoa = (AV || V == VK::Monaghan) ? p.rho[ka] : 0.0, irhoa = V == VK::Morris ? p.irho[ka] : 0.0;
       const double pa = p.pterm[ka];
       const double ioa = UH ? 1.0 : p.iomega[ka];
-      const std::int32_t cell = p.cell_of_slot(ka);
-      const int cnt = reuse ? gather_replayed(p.grid, cell, nb, p.cmask.data() + p.cmask_at[a])
-                            : gather_recorded(p.grid, cell, nb, p.cmask.data() + p.cmask_at[a],
-                                              [&](std::int32_t b, std::int32_t e, std::int32_t* out, int n, MaskWriter& wr) {
-                                                return filter_range<true, false, true, MaskWriter&, false>(
-                                                    p.x.data(), p.y.data(), p.z.data(), nullptr, b, e, xa, ya, za, hcut_u,
-                                                    out, n, wr, p.skin);
-                                              });
-      if constexpr (FU) NC[a] = static_cast<std::uint16_t>(std::min(cnt, 65535));
+      int cnt;
+      if constexpr (FU) {
+        cnt = fluid_candidates<true>(p, nb, a, p.cell_of_slot(ka), xa, ya, za, hcut_u, reuse);
+        NC[a] = static_cast<std::uint16_t>(std::min(cnt, 65535));
+      } else {
+        cnt = gather_replayed(p.grid, p.cell_of_slot(ka), nb, p.cmask.data() + p.cmask_at[a]);
+      }
       const std::int32_t* __restrict idx = nb.idx.data();
       const double *__restrict X = p.x.data(), *__restrict Y = p.y.data(), *__restrict Z = p.z.data();
       const double *__restrict VX = p.vx.data(), *__restrict VY = p.vy.data(), *__restrict VZ = p.vz.data();
