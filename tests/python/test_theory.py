@@ -145,6 +145,42 @@ def test_rayleigh_taylor_water_band(eps, n_ref):
     assert n == pytest.approx(n_ref, rel=0.01)
 
 
+def test_layered_deep_limit_is_two_fluid():
+    """Two deep layers, heavy over light: n^2 = A g k, as the semi-infinite inviscid model."""
+    k = th.seeded_wavenumber(L)
+    rho2 = th.suspension_density(0.8, RHO_F, RHO_P)
+    n = th.layered_growth_rate(k, [0.05, 0.1], [RHO_F, rho2])
+    assert n == pytest.approx(th.inviscid_growth_rate(k, G, RHO_F, rho2), rel=1e-9)
+
+
+def test_layered_single_layer_gravity_wave():
+    """One layer of depth d under a free surface: a wave, omega^2 = g k tanh(k d)."""
+    k = 2000.0
+    for d in (0.2 / k, 1.0 / k, 3.0 / k):
+        (n2,) = th.layered_modes(k, [d], [RHO_F])
+        assert n2 == pytest.approx(-G * k * math.tanh(k * d), rel=1e-9)
+
+
+@pytest.mark.parametrize("lower, upper, kh1, kh2", [(1000.0, 1300.0, 0.8, 1.3), (1300.0, 1000.0, 0.5, 2.0),
+                                                    (1000.0, 2500.0, 3.0, 0.4)])
+def test_layered_two_finite_layers_closed_form(lower, upper, kh1, kh2):
+    """A layer (depth h1) under another (depth h2, free surface): Lamb's two-layer relation
+    (r1 coth kh1 coth kh2 + r2) w^4 - r1 g k (coth kh1 + coth kh2) w^2 + (r1 - r2) g^2 k^2 = 0."""
+    k = 2221.0
+    c1, c2 = 1 / math.tanh(kh1), 1 / math.tanh(kh2)
+    w2 = np.roots([lower * c1 * c2 + upper, -lower * G * k * (c1 + c2), (lower - upper) * G ** 2 * k ** 2])
+    n2 = th.layered_modes(k, [kh1 / k, (kh1 + kh2) / k], [lower, upper])
+    assert n2 == pytest.approx(np.sort(-w2.real), rel=1e-9)
+    assert (th.layered_growth_rate(k, [kh1 / k, (kh1 + kh2) / k], [lower, upper]) > 0) == (upper > lower)
+
+
+def test_layered_rejects_bad_stacks():
+    with pytest.raises(ValueError):
+        th.layered_modes(1000.0, [0.002, 0.001], [RHO_F, RHO_F])
+    with pytest.raises(ValueError):
+        th.layered_modes(1000.0, [0.002], [RHO_F, RHO_F])
+
+
 def test_rayleigh_taylor_stable_is_zero():
     assert th.rayleigh_taylor_growth_rate(1000.0, G, 1300.0, MU, 1000.0, MU) == 0.0
 

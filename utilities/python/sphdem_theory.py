@@ -281,6 +281,46 @@ def suspension_growth_rate(eps, rho_f, mu_f, rho_p, length, g=G, relation=None, 
     return rayleigh_taylor_growth_rate(k, g, rho_f, mu_f, rho2, mu2, relation)
 
 
+def layered_modes(k, tops, rhos, g=G):
+    """Inviscid modes of wavenumber k in a stack of uniform horizontal layers on a rigid floor at
+    z = 0, the last one under a free surface: potential flow in each layer, the linearised
+    kinematic and pressure conditions at each interface (zero pressure above the free surface).
+    tops: the layers' top heights, ascending (the last the free surface); rhos: their densities.
+    Returns every mode's n^2 (1/s^2), ascending: n^2 > 0 grows, n^2 = -omega^2 < 0 is a wave.
+    Unlike the two semi-infinite fluids above, it sees a block's height and the layers around it."""
+    m = len(tops)
+    if m == 0 or len(rhos) != m:
+        raise ValueError("layered_modes: one density per layer, at least one layer")
+    bottoms = [0.0] + list(tops[:-1])
+    # the potential just below (lb) and just above (la) each interface per unit of the interfaces'
+    # vertical velocities: in a layer phi = A cosh(k s) + B sinh(k s), phi' = w at both ends
+    lb = np.zeros((m, m))
+    la = np.zeros((m, m))
+    for j in range(m):
+        d = tops[j] - bottoms[j]
+        if not d > 0:
+            raise ValueError("layered_modes: the tops must ascend from z = 0")
+        c, s = math.cosh(k * d), math.sinh(k * d)
+        lb[j, j] += c / (k * s)
+        if j > 0:
+            lb[j, j - 1] += (s - c * c / s) / k
+            la[j - 1, j] += 1.0 / (k * s)
+            la[j - 1, j - 1] -= c / (k * s)
+    r = np.zeros((m, m))
+    q = np.zeros((m, m))
+    for i in range(m):
+        above = rhos[i + 1] if i + 1 < m else 0.0
+        r[i] = rhos[i] * lb[i] - above * la[i]
+        q[i, i] = g * (above - rhos[i])
+    return np.sort(np.linalg.eigvals(np.linalg.solve(r, q)).real)
+
+
+def layered_growth_rate(k, tops, rhos, g=G):
+    """The fastest inviscid growth rate (1/s) of layered_modes, 0 where every mode is stable."""
+    n2 = layered_modes(k, tops, rhos, g)[-1]
+    return math.sqrt(n2) if n2 > 0 else 0.0
+
+
 # ---- hydrostatics --------------------------------------------------------------------------------
 
 def hydrostatic_pressure(z, height, rho_f, g=G):
