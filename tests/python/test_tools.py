@@ -523,3 +523,50 @@ def test_seed_fluid_lattice(tmp_path, kind):
         near = np.sqrt(r2[interior, :12])
         assert np.allclose(np.sort(near, axis=1), np.repeat(np.sort(face), 4)[None, :], rtol=1e-9)
         assert np.sqrt(r2[interior, 12]).min() > 1.2 * face.max()
+
+
+def seed_jittered(case, jitter, seed, density="uniform"):
+    write_constant(case, release=0.0)
+    write_dict(case, "system/controlDict", "endTime 0.01;\nwriteInterval 0.01;\n")
+    extra = "" if jitter is None else f"jitter {jitter}; seed {seed}; "
+    write_dict(case, "system/seedDict", f"fluid {{ spacing 2e-4; {extra}density {density}; freeSurface 0.002; "
+               "regions { water { type box; min (0 0 0); max (0.004 0.004 0.002); } } }\n")
+    r = subprocess.run([sc.find_tool("sphdemSeed"), "-case", str(case)], capture_output=True, text=True,
+                       timeout=120)
+    if r.returncode != 0:
+        return r, None
+    with h5py.File(case / "0" / "particles.h5", "r") as f:
+        return r, {k: f["fluid/" + k][:] for k in ("position", "mass", "density")}
+
+
+def test_seed_fluid_jitter(tmp_path):
+    """fluid/jitter moves each coordinate by a uniform amount within +-jitter x the spacing,
+    keeps the points in the domain and each particle's volume m/rho, and gives the moved point its
+    hydrostatic density;
+    the same seed gives the same particles, another seed others; out of range is an error."""
+    spacing, L = 2e-4, 0.004
+    r, lat = seed_jittered(tmp_path / "lattice", None, 1, "hydrostatic")
+    assert r.returncode == 0, r.stdout + r.stderr
+    r, jit = seed_jittered(tmp_path / "jitter", 0.3, 7, "hydrostatic")
+    assert r.returncode == 0, r.stdout + r.stderr
+    d = jit["position"] - lat["position"]
+    d[:, :2] -= L * np.round(d[:, :2] / L)          # across the periodic faces
+    a = np.abs(d) / spacing
+    assert a.max() <= 0.3 * (1 + 1e-9) and a.max() > 0.29
+    assert abs(a.mean() / 0.15 - 1) < 0.05         # a uniform displacement's mean |d| is jitter / 2
+    assert abs(d.mean(axis=0)).max() < 0.01 * spacing
+    x = jit["position"]
+    assert (x[:, :2] >= 0).all() and (x[:, :2] < L).all()
+    # each particle keeps the lattice cell's volume m/rho, with the hydrostatic density of its
+    # moved point (lower where it moved up)
+    np.testing.assert_allclose(jit["mass"] / jit["density"], lat["mass"] / lat["density"], rtol=1e-12)
+    up, down = d[:, 2] > 0.1 * spacing, d[:, 2] < -0.1 * spacing
+    assert (jit["density"][up] < lat["density"][up]).all() and (jit["density"][down] > lat["density"][down]).all()
+    # reproducible, and another seed moves them otherwise
+    _, again = seed_jittered(tmp_path / "again", 0.3, 7)
+    _, other = seed_jittered(tmp_path / "other", 0.3, 8)
+    np.testing.assert_array_equal(again["position"], jit["position"])
+    assert np.abs(other["position"] - jit["position"]).max() > 0.1 * spacing
+    # a jitter that lets neighbours swap places is refused, naming the key
+    r, _ = seed_jittered(tmp_path / "bad", 0.6, 1)
+    assert r.returncode != 0 and "jitter" in r.stderr
