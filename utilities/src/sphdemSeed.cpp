@@ -1,8 +1,9 @@
 // sphdemSeed — the setFields-like seeder: reads system/seedDict and writes the particles of the
 // start time directory (<startTime>/particles.h5): fluid on lattices filling boxes, cylinders and
-// spheres (spacing Delta eps^(-1/3) in porous regions, hydrostatic density), wall particles behind
-// wall planes or in boxes, and grains on a lattice at a porosity, at random positions without
-// overlap, or at single points; then an optional perturbation expression of the grain positions.
+// spheres (spacing Delta eps^(-1/3) in porous regions, hydrostatic density; optionally jittered off
+// their lattice points), wall particles behind wall planes or in boxes, and grains on a lattice at a
+// porosity, at random positions without overlap, or at single points; then an optional perturbation
+// expression of the grain positions.
 // Everything is validated before anything is written; on any error the case is left untouched.
 #include <sys/stat.h>
 #include <unistd.h>
