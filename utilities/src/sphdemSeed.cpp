@@ -216,7 +216,10 @@ int main(int argc, char** argv) {
               x[a] += jitter * step[a] * J(jrng);
               if (periodic[a]) {
                 const double Lp = dhi[a] - dlo[a];
-                x[a] = dlo[a] + std::fmod(std::fmod(x[a] - dlo[a], Lp) + Lp, Lp);
+                double u = std::fmod(x[a] - dlo[a], Lp);
+                if (u < 0) u += Lp;
+                if (u >= Lp) u = 0;  // -tiny + Lp rounded to Lp
+                x[a] = dlo[a] + u;
               }
             }
           double rf = rho0;
