@@ -174,6 +174,13 @@ def test_layered_two_finite_layers_closed_form(lower, upper, kh1, kh2):
     assert (th.layered_growth_rate(k, [kh1 / k, (kh1 + kh2) / k], [lower, upper]) > 0) == (upper > lower)
 
 
+def test_layered_deep_layers_do_not_overflow():
+    """Layers thousands of wavelengths deep: the two-fluid limit, no overflow."""
+    k = 1e5
+    n = th.layered_growth_rate(k, [0.05, 0.1], [RHO_F, 1300.0])
+    assert n == pytest.approx(th.inviscid_growth_rate(k, G, RHO_F, 1300.0), rel=1e-9)
+
+
 def test_layered_rejects_bad_stacks():
     with pytest.raises(ValueError):
         th.layered_modes(1000.0, [0.002, 0.001], [RHO_F, RHO_F])

@@ -542,8 +542,8 @@ def seed_jittered(case, jitter, seed, density="uniform"):
 def test_seed_fluid_jitter(tmp_path):
     """fluid/jitter moves each coordinate by a uniform amount within +-jitter x the spacing,
     keeps the points in the domain and each particle's volume m/rho, and gives the moved point its
-    hydrostatic density;
-    the same seed gives the same particles, another seed others; out of range is an error."""
+    hydrostatic density; the same seed gives the same particles, another seed others; out of
+    range is an error."""
     spacing, L = 2e-4, 0.004
     r, lat = seed_jittered(tmp_path / "lattice", None, 1, "hydrostatic")
     assert r.returncode == 0, r.stdout + r.stderr

@@ -300,12 +300,14 @@ def layered_modes(k, tops, rhos, g=G):
         d = tops[j] - bottoms[j]
         if not d > 0:
             raise ValueError("layered_modes: the tops must ascend from z = 0")
-        c, s = math.cosh(k * d), math.sinh(k * d)
-        lb[j, j] += c / (k * s)
+        # coth and csch of k d, finite for any depth (cosh and sinh overflow past k d = 710)
+        coth = 1.0 / math.tanh(k * d)
+        csch = -2.0 * math.exp(-k * d) / math.expm1(-2.0 * k * d)
+        lb[j, j] += coth / k
         if j > 0:
-            lb[j, j - 1] += (s - c * c / s) / k
-            la[j - 1, j] += 1.0 / (k * s)
-            la[j - 1, j - 1] -= c / (k * s)
+            lb[j, j - 1] -= csch / k
+            la[j - 1, j] += csch / k
+            la[j - 1, j - 1] -= coth / k
     r = np.zeros((m, m))
     q = np.zeros((m, m))
     for i in range(m):
