@@ -422,8 +422,8 @@ std::vector<ParamSpec> build_specs() {
                 "Delta^3 per particle (cell edge Delta 4^(1/3), fitted to each region like the cubic one)"));
   v.push_back(R(sd("fluid/jitter"), D0, "-", "0", 0, 0.45, "seeder",
                 "random displacement of the fluid particles from their lattice points: each coordinate moved by a uniform "
-                "amount within +-jitter x the lattice spacing along it (periodic coordinates wrapped; m/rho stays the cell's "
-                "volume, the hydrostatic density that of the moved point); 0 keeps the regular lattice, whose kernel sums alias "
+                "amount within +-jitter x the lattice spacing along it (each point stays in its region's box; m/rho stays the "
+                "cell's volume, the hydrostatic density that of the moved point); 0 keeps the regular lattice, whose kernel sums alias "
                 "(cases/rayleighTaylor/reference/README.md)"));
   v.push_back(I(sd("fluid/seed"), "1", 0, 4294967295.0, "seeder", "random seed of fluid/jitter"));
   v.push_back(W(sd("fluid/density"), "hydrostatic", {"hydrostatic", "uniform"}, "seeder",

@@ -145,9 +145,10 @@ def test_rayleigh_taylor_water_band(eps, n_ref):
     assert n == pytest.approx(n_ref, rel=0.01)
 
 
-def test_layered_deep_limit_is_two_fluid():
-    """Two deep layers, heavy over light: n^2 = A g k, as the semi-infinite inviscid model."""
-    k = th.seeded_wavenumber(L)
+@pytest.mark.parametrize("k", [th.seeded_wavenumber(L), 1e5])
+def test_layered_deep_limit_is_two_fluid(k):
+    """Two deep layers, heavy over light: n^2 = A g k, as the semi-infinite inviscid model; at
+    k = 1e5 1/m the layers are thousands of wavelengths deep (no overflow)."""
     rho2 = th.suspension_density(0.8, RHO_F, RHO_P)
     n = th.layered_growth_rate(k, [0.05, 0.1], [RHO_F, rho2])
     assert n == pytest.approx(th.inviscid_growth_rate(k, G, RHO_F, rho2), rel=1e-9)
@@ -172,13 +173,6 @@ def test_layered_two_finite_layers_closed_form(lower, upper, kh1, kh2):
     n2 = th.layered_modes(k, [kh1 / k, (kh1 + kh2) / k], [lower, upper])
     assert n2 == pytest.approx(np.sort(-w2.real), rel=1e-9)
     assert (th.layered_growth_rate(k, [kh1 / k, (kh1 + kh2) / k], [lower, upper]) > 0) == (upper > lower)
-
-
-def test_layered_deep_layers_do_not_overflow():
-    """Layers thousands of wavelengths deep: the two-fluid limit, no overflow."""
-    k = 1e5
-    n = th.layered_growth_rate(k, [0.05, 0.1], [RHO_F, 1300.0])
-    assert n == pytest.approx(th.inviscid_growth_rate(k, G, RHO_F, 1300.0), rel=1e-9)
 
 
 def test_layered_rejects_bad_stacks():

@@ -197,14 +197,13 @@ int main(int argc, char** argv) {
       if (p.has(SD + "/fluid/freeSurface")) H = p.real(SD + "/fluid/freeSurface");
       const double B = hydro ? rho0 * cs * cs / gam : 1;
       // jitter: each coordinate moved by a uniform amount within +-jitter x the region's
-      // spacing along it (one random stream for all regions, in their order); a periodic
-      // coordinate is wrapped into the domain; m/rho stays the lattice cell's volume, with the
-      // hydrostatic density of the moved point
+      // spacing along it (one random stream for all regions, in their order). The lattice points
+      // lie at least half a spacing inside their region's box and jitter <= 0.45, so a point
+      // stays in its box (and the domain: no periodic wrap is needed); m/rho stays the lattice
+      // cell's volume, with the hydrostatic density of the moved point
       const double jitter = p.real(SD + "/fluid/jitter");
       std::mt19937_64 jrng(static_cast<std::uint64_t>(p.integer(SD + "/fluid/seed")));
       std::uniform_real_distribution<double> J(-1.0, 1.0);
-      bool periodic[3] = {false, false, false};
-      for (const auto& w : p.words("constant/domain/periodic")) periodic[w[0] - 'x'] = true;
       for (std::size_t r = 0; r < per.size(); ++r) {
         const Vec3 cell = per[r].second.first;
         const double eps = per[r].second.second, vol = cell[0] * cell[1] * cell[2] / (fcc ? 4.0 : 1.0);
@@ -212,16 +211,7 @@ int main(int argc, char** argv) {
         const Vec3 step = fcc ? Vec3(cell * 0.5) : cell;
         for (Vec3 x : per[r].first) {
           if (jitter > 0)
-            for (int a = 0; a < 3; ++a) {
-              x[a] += jitter * step[a] * J(jrng);
-              if (periodic[a]) {
-                const double Lp = dhi[a] - dlo[a];
-                double u = std::fmod(x[a] - dlo[a], Lp);
-                if (u < 0) u += Lp;
-                if (u >= Lp) u = 0;  // -tiny + Lp rounded to Lp
-                x[a] = dlo[a] + u;
-              }
-            }
+            for (int a = 0; a < 3; ++a) x[a] += jitter * step[a] * J(jrng);
           double rf = rho0;
           if (hydro) rf = rho0 * std::pow(std::max(0.0, rho0 * std::abs(g[2]) * (H - x[2])) / B + 1.0, 1.0 / gam);
           fl.x.insert(fl.x.end(), {x[0], x[1], x[2]});
