@@ -21,7 +21,8 @@
 //
 // The measured phase starts after `warmup` further steps (default 20, the same after a settle and
 // after a load).
-// Usage: bench_settle nx=25 ny=25 nz=16 nsettle=3000 nrun=2000 warmup=20 threads=1 [skin=S] [sortspread=F] [restitution=E] [shares=equal] [save=F | load=F] [final=F]
+// Usage: bench_settle nx=25 ny=25 nz=16 nsettle=3000 nrun=2000 warmup=20 threads=1 [skin=S] [sortspread=F] [restitution=E] [shares=equal] [backup=0] [save=F | load=F] [final=F]
+// (backup=0: without the blow-up guard's per-step copy of the state, system/sphSchemes/guard/backup)
 // (skin: the contact list's skin as a fraction of d; LAMMPS's input has 0.2, the solver's default is 0.1;
 // restitution: the dashpot of each pair from a restitution coefficient, as a DEM input usually gives
 // it, instead of the constant that matches LAMMPS: not the peer's workload)
@@ -87,6 +88,7 @@ int main(int argc, char** argv) {
   const double skin = a.real("skin", -1.0);  // contactSkin (fraction of d); default: the solver's
   const double spread = a.real("sortspread", -1.0);  // grainSortSpread; default: the solver's
   const double restitution = a.real("restitution", 0.0);  // > 0: the dashpot from e per pair instead
+  const bool backup = a.integer("backup", 1) != 0;  // the guard's per-step copy of the state
   const std::string shares = a.str("shares", "measured");  // system/sphSchemes/parallel/threadShares
   a.check_unused();
   const double sp = 1.1 * kD, Lx = nx * sp, Ly = ny * sp, Lz = (nz + 4) * sp;
@@ -100,6 +102,7 @@ int main(int argc, char** argv) {
   SPHDEM_CHECK(s, sphdem_param_set_vector(s, "constant/domain/max", hi));
   SPHDEM_CHECK(s, sphdem_param_set_word(s, "constant/domain/periodic", "(x y)"));
   SPHDEM_CHECK(s, sphdem_param_set_word(s, "constant/physicsProperties/effects", "(grains contacts friction gravity)"));
+  SPHDEM_CHECK(s, sphdem_param_set_bool(s, "system/sphSchemes/guard/backup", backup ? 1 : 0));
   SPHDEM_CHECK(s, sphdem_param_set_word(s, "constant/physicsProperties/contacts/model", "linear"));
   SPHDEM_CHECK(s, sphdem_param_set_real(s, "constant/physicsProperties/contacts/stiffness", 2000.0));
   if (restitution > 0)

@@ -389,13 +389,21 @@ def test_rayleigh_taylor_sweep_no_exponential(tmp_path):
     assert "FAIL (no exponential identified in the window (n at the search bound))" in r.stdout
 
 
-def interface_case(case, n2, n1):
+def interface_case(case, n2, n1, sign=1.0, forcing=0.0, alpha=None):
     """Three lattice layers of a grain block (eps = 0.8) from releaseTime 0.002: the bottom layer
-    carries the modes cos kx cos ky (amplitude -b e^{n2 t}) and cos kx + cos ky (b e^{n1 t}) and
-    settles at 3 mm/s, the two layers above carry another growth that must not enter."""
+    carries the modes cos kx cos ky (amplitude -sign b e^{n2 t}) and cos kx + cos ky
+    (sign b e^{n1 t}) plus, in both, a part that does not change sign with the seed (forcing x b
+    e^{60 t}, as a lattice's own pattern would), and settles at 3 mm/s; the two layers above carry
+    another growth that must not enter. alpha (a sweep point): the case has the lowest grain's
+    rayleighTaylor function too, and with alpha > 0 artificialViscosity among its effects."""
     write_constant(case, release=0.002)
+    if alpha:
+        write_dict(case, "constant/physicsProperties",
+                   f"effects (fluid viscosity artificialViscosity gravity grains);\n"
+                   f"artificialViscosity {{ alpha {alpha}; }}\n")
+    growth = " rt { type rayleighTaylor; windowStart 0.01; }" if alpha is not None else ""
     write_dict(case, "system/controlDict",
-               "functions { mode { type interfaceMode; windowStart 0.01; } }\n")
+               f"functions {{ mode {{ type interfaceMode; windowStart 0.01; }}{growth} }}\n")
     L, m = 0.004, 29
     spacing = (math.pi * D ** 3 / (6 * 0.2)) ** (1 / 3)
     c = (np.arange(m) + 0.5) * L / m
@@ -405,9 +413,10 @@ def interface_case(case, n2, n1):
     b = 1.25e-5
     for t in np.arange(0.0, 0.0301, 0.001):
         tau = max(t - 0.002, 0.0)
-        B2, B1 = -b * math.exp(n2 * tau), b * math.exp(n1 * tau)
+        F = forcing * b * math.exp(60.0 * tau)
+        B2, B1 = -sign * b * math.exp(n2 * tau) + F, sign * b * math.exp(n1 * tau) + F
         zb = 0.0027 - 3e-3 * tau + B2 * s2 + B1 * s1
-        wb = -3e-3 + n2 * B2 * s2 + n1 * B1 * s1
+        wb = -3e-3 + n2 * (B2 - F) * s2 + n1 * (B1 - F) * s1 + 60.0 * F * (s1 + s2)
         pos, vel = [], []
         for layer in range(3):
             extra = 0.0 if layer == 0 else 2e-5 * math.exp(80.0 * tau) * s2
@@ -418,6 +427,58 @@ def interface_case(case, n2, n1):
         pos, vel = np.concatenate(pos), np.concatenate(vel)
         write_particles(case / f"{t:g}" / "particles.h5", t,
                         {"grains": grains(np.arange(len(pos)), pos, vel)})
+
+
+@pytest.mark.parametrize("n_slow, verdict", [(25.0, 0), (40.0, 2)])
+def test_rayleigh_taylor_mirrored_pairs(tmp_path, n_slow, verdict):
+    """A sweep with a mirrored pair per alpha: the verdict rests on the pairs' seeded response
+    (B - B_mirrored)/2, whose rate is the seeded one exactly although a part that does not change
+    sign with the seed (growing at 60 1/s) biases each run's own fit; the lowest grain's fits are
+    printed beside it, the table marks the mirrored runs, the figure has the pairs' panel."""
+    case = tmp_path / "rt"
+    write_constant(case)
+    write_dict(case, "system/controlDict", "functions {}\n")
+    for alpha, n2 in ((0.0, 30.0), (0.1, n_slow)):
+        for name, sign in (("", 1.0), ("-mirrored", -1.0)):
+            interface_case(case / "sweep" / f"alpha{alpha:g}{name}", n2, 20.0, sign=sign,
+                           forcing=0.3, alpha=alpha)
+    for sub in sorted((case / "sweep").iterdir()):
+        r = run("sphdemPost", "-case", sub, "-noCheck")
+        assert r.returncode == 0, r.stdout + r.stderr
+        single = json.loads((sub / "postProcessing" / "mode" / "0" / "summary.json").read_text())
+        assert abs(single["n"] - (30.0 if "alpha0" in sub.name and "0.1" not in sub.name else n_slow)) > 0.5
+    r = run("sphdemPlot", "-case", case, "-sweep", "sweep")
+    assert r.returncode == verdict, r.stdout + r.stderr
+    assert "seeded mode, mirrored pairs: alpha = 0: n = 30 1/s" in r.stdout
+    assert "PASS (inside the band)" in r.stdout
+    assert f"alpha = 0.1: n = {n_slow:g} 1/s" in r.stdout
+    assert ("PASS (slower than" if verdict == 0 else "FAIL (not slower than") in r.stdout
+    assert "k = 1571 1/m: n = 20 1/s" in r.stdout
+    assert "lowest grain: alpha = 0" in r.stdout
+    header, *rows = [line.split(",") for line in (case / "rayleighTaylorSweep.csv").read_text().split()]
+    assert header[:2] == ["alpha", "n"] and header[-4:] == ["mirrored", "nPair", "nPairLowMode", "case"]
+    assert [(float(x[0]), int(x[-4]), x[-1]) for x in rows] == [
+        (0.0, 0, "sweep/alpha0"), (0.0, 1, "sweep/alpha0-mirrored"),
+        (0.1, 0, "sweep/alpha0.1"), (0.1, 1, "sweep/alpha0.1-mirrored")]
+    assert float(rows[0][-3]) == pytest.approx(30.0, rel=1e-6)
+    assert float(rows[2][-3]) == pytest.approx(n_slow, rel=1e-6)
+    assert float(rows[3][-2]) == pytest.approx(20.0, rel=1e-6)
+    assert (case / "rayleighTaylorSweep.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_rayleigh_taylor_pair_needs_opposite_seeds(tmp_path):
+    """Two runs of one alpha seeded the same way are not a pair: the verdict stays the lowest
+    grain's."""
+    case = tmp_path / "rt"
+    write_constant(case)
+    write_dict(case, "system/controlDict", "functions {}\n")
+    for name in ("alpha0", "alpha0-again"):
+        interface_case(case / "sweep" / name, 30.0, 20.0, alpha=0.0)
+        r = run("sphdemPost", "-case", case / "sweep" / name, "-noCheck")
+        assert r.returncode == 0, r.stdout + r.stderr
+    r = run("sphdemPlot", "-case", case, "-sweep", "sweep")
+    assert "mirrored pairs" not in r.stdout
+    assert r.stdout.startswith("alpha = 0: n = "), r.stdout
 
 
 @pytest.mark.parametrize("n2, verdict", [(35.0, 0), (20.0, 2)])
