@@ -434,19 +434,21 @@ def test_rayleigh_taylor_mirrored_pairs(tmp_path, n_slow, verdict):
     """A sweep with a mirrored pair per alpha: the verdict rests on the pairs' seeded response
     (B - B_mirrored)/2, whose rate is the seeded one exactly although a part that does not change
     sign with the seed (growing at 60 1/s) biases each run's own fit; the lowest grain's fits are
-    printed beside it, the table marks the mirrored runs, the figure has the pairs' panel."""
+    printed beside it, the table marks the mirrored runs, a figure is written."""
     case = tmp_path / "rt"
     write_constant(case)
     write_dict(case, "system/controlDict", "functions {}\n")
+    seeded_rate = {}
     for alpha, n2 in ((0.0, 30.0), (0.1, n_slow)):
         for name, sign in (("", 1.0), ("-mirrored", -1.0)):
-            interface_case(case / "sweep" / f"alpha{alpha:g}{name}", n2, 20.0, sign=sign,
-                           forcing=0.3, alpha=alpha)
-    for sub in sorted((case / "sweep").iterdir()):
+            sub = case / "sweep" / f"alpha{alpha:g}{name}"
+            interface_case(sub, n2, 20.0, sign=sign, forcing=0.3, alpha=alpha)
+            seeded_rate[sub] = n2
+    for sub, n2 in seeded_rate.items():
         r = run("sphdemPost", "-case", sub, "-noCheck")
         assert r.returncode == 0, r.stdout + r.stderr
         single = json.loads((sub / "postProcessing" / "mode" / "0" / "summary.json").read_text())
-        assert abs(single["n"] - (30.0 if "alpha0" in sub.name and "0.1" not in sub.name else n_slow)) > 0.5
+        assert abs(single["n"] - n2) > 0.5  # each run's own fit is off: the forcing is in it
     r = run("sphdemPlot", "-case", case, "-sweep", "sweep")
     assert r.returncode == verdict, r.stdout + r.stderr
     assert "seeded mode, mirrored pairs: alpha = 0: n = 30 1/s" in r.stdout
